@@ -1,16 +1,71 @@
-//! The `raffaello-map` command line: clap types, one module per command, exit codes decided
-//! in [`main`] only.
+//! The `raffaello-map` command line: clap types ([`cli`]), input resolution ([`config`]), one
+//! module per command ([`commands`]); exit codes are decided in [`main`] only.
+//!
+//! Streams: results (tables, JSON, fk/ik answers) go to stdout; progress bars, warnings and
+//! `tracing` logs (filter with `RUST_LOG`) go to stderr.
+//!
+//! Exit codes: 0 success; 1 infeasible legs, verification violations, or failed fk/ik lines;
+//! 2 bad input, bad usage (clap) or an I/O error — in which case nothing was written.
+#![deny(missing_docs)]
+
+mod cli;
+mod commands;
 
 use clap::Parser;
+use std::io::{self, IsTerminal};
 use std::process::ExitCode;
 
-/// Command-line arguments.
-#[derive(Debug, Parser)]
-#[command(name = "raffaello-map", version, about = "Map spacecraft proximity trajectories onto the RAFFAELLO testbed")]
-pub struct Args {}
+/// What a command achieved; `main` turns it into the exit code.
+#[derive(Debug)]
+pub(crate) enum Outcome {
+    /// Everything succeeded (exit 0).
+    Success,
+    /// The command ran to the end but found a problem (exit 1): the message says which.
+    Failure(String),
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(io::stderr)
+        .with_ansi(io::stderr().is_terminal())
+        .with_target(false)
+        .try_init();
+}
+
+fn run(args: cli::Args) -> anyhow::Result<Outcome> {
+    use cli::Command;
+    match args.command {
+        Some(Command::Fk(a)) => commands::fk::run(&a, io::stdin().lock(), io::stdout().lock()),
+        Some(Command::Ik(a)) => commands::ik::run(&a, io::stdin().lock(), io::stdout().lock()),
+        Some(other) => anyhow::bail!("command not available yet: {other:?}"),
+        None => anyhow::bail!("map not available yet"),
+    }
+}
+
+fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.downcast_ref::<io::Error>()
+            .is_some_and(|io| io.kind() == io::ErrorKind::BrokenPipe)
+    })
+}
 
 /// Entry point of the binary: parses arguments, runs, and turns the outcome into an exit code.
 pub fn main() -> ExitCode {
-    let _args = Args::parse();
-    ExitCode::SUCCESS
+    let args = cli::Args::parse();
+    init_logging();
+    match run(args) {
+        Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::Failure(msg)) => {
+            eprintln!("raffaello-map: {msg}");
+            ExitCode::from(1)
+        }
+        Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("raffaello-map: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
 }

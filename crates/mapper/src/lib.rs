@@ -6,5 +6,12 @@
 #![deny(missing_docs)]
 
 pub mod mission;
+pub mod input_error;
+pub mod ccsds;
 pub mod leg;
 pub mod eval;
+pub mod camera;
+pub mod facility;
+pub mod qp;
+pub mod sqp;
+pub mod plan;

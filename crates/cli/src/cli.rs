@@ -1,0 +1,361 @@
+//! The clap derive types: what the user typed, validated only as far as parsing goes
+//! (ripgrep's "low args"). [`crate::config`] turns them into loaded, checked objects.
+
+use clap::{Args as ClapArgs, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Default name of the plan file.
+pub(crate) const DEFAULT_PLAN: &str = "raffaello-plan.mcap";
+
+const AFTER_HELP: &str = "\
+With no subcommand, `raffaello-map` runs `map`: with no input files it maps the embedded
+Itokawa mission in the embedded RAFFAELLO facility and writes raffaello-plan.mcap.
+
+Exit codes: 0 success; 1 infeasible legs, verify violations or failed fk/ik lines;
+2 bad input, bad usage or I/O error (nothing is written).
+Logging: set RUST_LOG (e.g. RUST_LOG=debug); log lines go to stderr, results to stdout.";
+
+/// Map spacecraft proximity trajectories onto the RAFFAELLO two-robot testbed.
+#[derive(Debug, Parser)]
+#[command(
+    name = "raffaello-map",
+    version,
+    about = "Map spacecraft proximity trajectories onto the RAFFAELLO two-robot testbed",
+    long_about = "Map a spacecraft trajectory around a small body onto the RAFFAELLO testbed: GP12_1 \
+carries the camera (the spacecraft), GP12_2 the asteroid mock-up, a fixed lamp plays the Sun. \
+The tool finds, leg by leg, the rigid placement of the scene (x1 rotation about the lamp axis, \
+x2 drift rate about it, x3 target position along the beam) that keeps both robots inside joint, \
+speed, reach and collision limits, writes the joint-space plan of both robots as an MCAP file \
+(ROS 2 messages, opens in Foxglove) and checks that the plan reproduces the mission.",
+    after_help = AFTER_HELP,
+    args_conflicts_with_subcommands = true
+)]
+pub(crate) struct Args {
+    /// The command to run (default: `map`).
+    #[command(subcommand)]
+    pub(crate) command: Option<Command>,
+    /// Options of `map`, when no subcommand is given.
+    #[command(flatten)]
+    pub(crate) map: MapArgs,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub(crate) enum Command {
+    /// Map a mission onto the facility and write the plan (the default command).
+    Map(MapArgs),
+    /// Re-check every sample of a plan, and the motion between samples, against the limits.
+    Verify(VerifyArgs),
+    /// Summarise a plan: legs, durations, samples, solution x, statuses, scales, inputs.
+    Inspect(InspectArgs),
+    /// Print the default facility (RAFFAELLO) as TOML; edit it and pass it with --facility.
+    Facility(FacilityArgs),
+    /// Write SVG figures and an index.html for a plan (joint angles, reach, manipulability,
+    /// cost landscape, validation errors, room top view).
+    Report(ReportArgs),
+    /// Forward kinematics of the bare GP12 (JSON lines on stdin, results on stdout).
+    Fk(FkArgs),
+    /// Inverse kinematics of the bare GP12 (JSON lines on stdin, results on stdout).
+    Ik(IkArgs),
+    /// Write the embedded Itokawa mission as CCSDS OEM/AEM and CSV files (inputs for `map`).
+    ExportMission(ExportMissionArgs),
+}
+
+/// A length scale: accepts `1/2000` or `0.0005`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Scale(pub(crate) f64);
+
+/// Parse `1/2000`, `0.0005` or `5e-4` into a positive finite number.
+pub(crate) fn parse_scale(s: &str) -> Result<Scale, String> {
+    let s = s.trim();
+    let v = if let Some((num, den)) = s.split_once('/') {
+        let n: f64 = num
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{num}` is not a number"))?;
+        let d: f64 = den
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{den}` is not a number"))?;
+        if d == 0.0 {
+            return Err("division by zero".into());
+        }
+        n / d
+    } else {
+        s.parse()
+            .map_err(|_| format!("`{s}` is not a number or a fraction like 1/2000"))?
+    };
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("scale must be positive and finite, got {v}"));
+    }
+    Ok(Scale(v))
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("must be positive and finite, got {v}"));
+    }
+    Ok(v)
+}
+
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(format!("must be non-negative and finite, got {v}"));
+    }
+    Ok(v)
+}
+
+/// Options of `map`.
+#[derive(Debug, Clone, Default, ClapArgs)]
+pub(crate) struct MapArgs {
+    /// Spacecraft state relative to the target: CCSDS OEM 2.0 (KVN). Needs --aem and --sun-oem.
+    #[arg(long, value_name = "FILE", conflicts_with = "csv", requires_all = ["aem", "sun_oem"])]
+    pub(crate) oem: Option<PathBuf>,
+    /// Target attitude: CCSDS AEM (KVN, quaternions). Used with --oem.
+    #[arg(long, value_name = "FILE", conflicts_with = "csv", requires = "oem")]
+    pub(crate) aem: Option<PathBuf>,
+    /// Sun position relative to the target: CCSDS OEM 2.0 (KVN). Used with --oem.
+    #[arg(long, value_name = "FILE", conflicts_with = "csv", requires = "oem")]
+    pub(crate) sun_oem: Option<PathBuf>,
+    /// The whole mission in one CSV file (columns documented in the README).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) csv: Option<PathBuf>,
+    /// Facility description (TOML, as printed by `raffaello-map facility`). Default: RAFFAELLO.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) facility: Option<PathBuf>,
+    /// Length scale delta_L (mock-up size / real size), e.g. 1/2000 or 0.0005.
+    #[arg(long, value_name = "SCALE", value_parser = parse_scale)]
+    pub(crate) length_scale: Option<Scale>,
+    /// Time scale delta_T (facility seconds per mission second), e.g. 1/60.
+    #[arg(long, value_name = "SCALE", value_parser = parse_scale, conflicts_with = "leg_duration")]
+    pub(crate) time_scale: Option<Scale>,
+    /// Instead of --time-scale: the facility duration of the longest leg, seconds.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_positive)]
+    pub(crate) leg_duration: Option<f64>,
+    /// Worker threads for the leg optimisation (default: all cores). The plan is the same for
+    /// any value.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub(crate) threads: Option<u16>,
+    /// Output plan file (MCAP). Written atomically: a temp file in the same directory, renamed.
+    #[arg(long, short, value_name = "FILE", default_value = DEFAULT_PLAN)]
+    pub(crate) out: PathBuf,
+    /// Also write the report figures (SVG + index.html) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) report: Option<PathBuf>,
+    /// Pause between consecutive legs in facility time, seconds (for repositioning).
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_non_negative)]
+    pub(crate) leg_gap: f64,
+    /// Controller rate of the pre-write verification, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_positive)]
+    pub(crate) controller_rate: f64,
+    /// Record wall-clock solve times in the plan (makes the file differ between runs).
+    #[arg(long)]
+    pub(crate) record_timings: bool,
+    /// If the plan fails verification, still write it, to OUT with `.rejected.mcap` appended,
+    /// for inspection (the exit code stays 1; OUT itself is never written).
+    #[arg(long)]
+    pub(crate) keep_rejected: bool,
+    /// Print the per-leg summary as JSON instead of a table.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// No progress bar, no table: only errors (and the JSON summary with --json).
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+}
+
+/// Options of `verify`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct VerifyArgs {
+    /// The plan file to check.
+    #[arg(value_name = "PLAN.mcap")]
+    pub(crate) plan: PathBuf,
+    /// Check against this facility instead of the one recorded in the plan.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) facility: Option<PathBuf>,
+    /// Controller rate at which the motion between samples is interpolated (cubic Hermite on
+    /// q, qdot), Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_positive)]
+    pub(crate) controller_rate: f64,
+    /// Print the violations as JSON lines.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Print only the verdict line.
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+}
+
+/// Options of `inspect`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct InspectArgs {
+    /// The plan file.
+    #[arg(value_name = "PLAN.mcap")]
+    pub(crate) plan: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// Options of `facility`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct FacilityArgs {
+    /// Print this facility file (normalised) instead of the default, after checking it.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) facility: Option<PathBuf>,
+}
+
+/// Options of `report`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct ReportArgs {
+    /// The plan to report on (default: map the embedded mission first, in memory).
+    #[arg(long, value_name = "PLAN.mcap")]
+    pub(crate) plan: Option<PathBuf>,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Leg whose cost/constraint landscape over (x1, x3) is drawn.
+    #[arg(long, value_name = "ID", default_value_t = 0)]
+    pub(crate) landscape_leg: usize,
+    /// Landscape grid resolution per axis.
+    #[arg(long, value_name = "N", default_value_t = 25, value_parser = clap::value_parser!(u32).range(3..=200))]
+    pub(crate) grid: u32,
+    /// Facility to use instead of the one recorded in the plan.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) facility: Option<PathBuf>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+}
+
+/// Wrist branch for `ik`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub(crate) enum BranchArg {
+    /// The thesis convention: B positive, T negative.
+    #[default]
+    BPlusTMinus,
+    /// B negative (flipped wrist).
+    BMinus,
+}
+
+/// Options of `fk`.
+#[derive(Debug, Clone, ClapArgs)]
+#[command(after_help = "\
+Input, one JSON object per line:   {\"q\":[s,l,u,r,b,t]}        (radians)
+Output, one JSON object per line:  {\"q\":[...],\"T\":[[4x4 row-major, metres]],\"points\":[[x,y,z] x7]}
+points are the J1..J6 origins and the EE (= J6 frame, no tool) in the base frame.
+A bad line gives {\"line\":N,\"error\":\"...\"} and the run continues; exit code 1 if any line failed.")]
+pub(crate) struct FkArgs {}
+
+/// Options of `ik`.
+#[derive(Debug, Clone, ClapArgs)]
+#[command(after_help = "\
+Input, one JSON object per line:   {\"T\":[[4x4 row-major, metres]]}  optionally \"previous\":[6]
+Output: {\"T\":[[...]],\"q\":[6] or null when unreachable,\"reach_margin\":m,\"singular\":null|\"wrist\"|\"shoulder\"}
+With --all, also \"solutions\":[[6],...] (every in-limit solution). With \"previous\" the in-limit
+solution nearest to it is returned; with --track the previous line's answer is used as previous.
+reach_margin < 0 means reachable. A bad line (not JSON, wrong shape, non-finite, rotation not
+orthonormal within --tolerance) gives {\"line\":N,\"error\":\"...\"}; exit code 1 if any line failed.")]
+pub(crate) struct IkArgs {
+    /// Also list every in-limit solution.
+    #[arg(long)]
+    pub(crate) all: bool,
+    /// Wrist branch of the continuous solution.
+    #[arg(long, value_enum, default_value_t = BranchArg::BPlusTMinus)]
+    pub(crate) branch: BranchArg,
+    /// Use each answer as the `previous` of the next line (trajectory mode).
+    #[arg(long)]
+    pub(crate) track: bool,
+    /// Tolerance on ‖RᵀR − I‖ (Frobenius) and on the bottom row of T.
+    #[arg(long, default_value_t = 1e-6, value_parser = parse_positive)]
+    pub(crate) tolerance: f64,
+}
+
+/// Options of `export-mission`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct ExportMissionArgs {
+    /// Output directory (created if missing): itokawa-sc.oem, itokawa-att.aem,
+    /// itokawa-sun.oem, itokawa.csv.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_subcommand_is_map_with_defaults() {
+        let a = Args::try_parse_from(["raffaello-map"]).unwrap();
+        assert!(a.command.is_none());
+        assert_eq!(a.map.out, PathBuf::from(DEFAULT_PLAN));
+        assert_eq!(a.map.leg_gap, 10.0);
+    }
+
+    #[test]
+    fn scales_parse_as_fraction_or_decimal() {
+        assert_eq!(parse_scale("1/2000").unwrap().0, 0.0005);
+        assert_eq!(parse_scale("0.0005").unwrap().0, 0.0005);
+        assert!(parse_scale("0").is_err());
+        assert!(parse_scale("1/0").is_err());
+        assert!(parse_scale("-1").is_err());
+        assert!(parse_scale("abc").is_err());
+        let a = Args::try_parse_from(["raffaello-map", "map", "--length-scale", "1/1000"]).unwrap();
+        match a.command {
+            Some(Command::Map(m)) => assert_eq!(m.length_scale, Some(Scale(0.001))),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn oem_needs_aem_and_sun_and_conflicts_with_csv() {
+        assert!(Args::try_parse_from(["raffaello-map", "--oem", "a.oem"]).is_err());
+        assert!(Args::try_parse_from([
+            "raffaello-map",
+            "--oem",
+            "a",
+            "--aem",
+            "b",
+            "--sun-oem",
+            "c"
+        ])
+        .is_ok());
+        assert!(Args::try_parse_from(["raffaello-map", "--csv", "m.csv", "--oem", "a"]).is_err());
+        assert!(Args::try_parse_from([
+            "raffaello-map",
+            "--time-scale",
+            "1/60",
+            "--leg-duration",
+            "60"
+        ])
+        .is_err());
+    }
+
+    #[test]
+    fn subcommands_parse() {
+        let a = Args::try_parse_from(["raffaello-map", "verify", "p.mcap", "--controller-rate", "500"])
+            .unwrap();
+        match a.command {
+            Some(Command::Verify(v)) => {
+                assert_eq!(v.controller_rate, 500.0);
+                assert_eq!(v.plan, PathBuf::from("p.mcap"));
+            }
+            other => panic!("{other:?}"),
+        }
+        let a = Args::try_parse_from(["raffaello-map", "ik", "--all", "--branch", "b-minus"]).unwrap();
+        match a.command {
+            Some(Command::Ik(i)) => {
+                assert!(i.all);
+                assert_eq!(i.branch, BranchArg::BMinus);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(Args::try_parse_from(["raffaello-map", "--threads", "0"]).is_err());
+    }
+}

@@ -1,0 +1,256 @@
+//! CCSDS Navigation Data Message readers, KVN form only: Orbit Ephemeris Message
+//! ([`Oem`], CCSDS 502.0-B-2, version 1.0/2.0) and Attitude Ephemeris Message ([`Aem`],
+//! CCSDS 504.0-B-1 and -B-2, versions 1.0 and 2.0, quaternion attitude types).
+//!
+//! What the readers accept and refuse:
+//! - The first non-blank line must be `CCSDS_OEM_VERS` / `CCSDS_AEM_VERS`; versions other than
+//!   1.0/2.0 (e.g. ODM 3.0) are refused with [`InputErrorKind::UnsupportedVersion`].
+//! - `COMMENT` lines and blank lines are accepted anywhere; lines are trimmed (trailing spaces).
+//! - Unknown keywords are refused (typos would otherwise be silently ignored).
+//! - Required keywords must be present; `START_TIME ≤ USEABLE_START_TIME ≤ USEABLE_STOP_TIME ≤
+//!   STOP_TIME`; data epochs must lie within `[START_TIME, STOP_TIME]` and increase
+//!   (an exact repetition of the previous record is dropped, a repeated epoch with different
+//!   data is refused).
+//! - OEM covariance blocks are checked for structure and numbers, then skipped.
+//! - Lines longer than [`crate::input_error::MAX_LINE_BYTES`] are refused.
+//! - OEM data are km and km/s (and km/s² for the optional accelerations); a data value may be
+//!   followed by a unit annotation in brackets (`[km]`, `[m]`, `[km/s]`, `[m/s]`, …), any other
+//!   unit is refused. Everything is converted to SI on reading.
+//!
+//! Epochs are [`hifitime::Epoch`]s in the file's `TIME_SYSTEM` (see [`kvn`] for the forms).
+
+pub(crate) mod kvn;
+mod aem;
+mod oem;
+
+pub use aem::{Aem, AemMetadata, AemSegment, AttitudeDir, AttitudeRecord, QuaternionOrder};
+pub use oem::{Interpolation, Oem, OemMetadata, OemSegment, StateVector};
+
+use std::path::Path;
+
+use hifitime::{Epoch, TimeScale};
+
+use crate::input_error::{InputError, InputErrorKind, Result};
+use kvn::{Item, Line};
+
+/// The message header common to OEM and AEM.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Header {
+    pub(crate) version: String,
+    pub(crate) creation_date: String,
+    pub(crate) originator: String,
+}
+
+/// A block of `KEY = value` lines.
+#[derive(Debug)]
+pub(crate) struct Block<'a> {
+    entries: Vec<(&'static str, &'a str, usize)>,
+    /// Line of the block's opening marker (or first line).
+    pub(crate) line: usize,
+}
+
+impl<'a> Block<'a> {
+    pub(crate) fn get(&self, key: &str) -> Option<(&'a str, usize)> {
+        self.entries.iter().find(|e| e.0 == key).map(|e| (e.1, e.2))
+    }
+
+    pub(crate) fn require(&self, key: &'static str, file: &Path) -> Result<(&'a str, usize)> {
+        self.get(key)
+            .ok_or_else(|| InputError::new(file, self.line, key, InputErrorKind::MissingKeyword(key)))
+    }
+}
+
+/// Reads keyword lines from `lines[*pos..]` until a bare `end` marker (consumed) or, if
+/// `end` is `None`, until the first non-keyword line (not consumed). `COMMENT`s are skipped.
+pub(crate) fn read_block<'a>(
+    lines: &[Line<'a>],
+    pos: &mut usize,
+    allowed: &[&'static str],
+    end: Option<&'static str>,
+    start_line: usize,
+    file: &Path,
+) -> Result<Block<'a>> {
+    let mut block = Block { entries: Vec::new(), line: start_line };
+    loop {
+        let Some(l) = lines.get(*pos) else {
+            return match end {
+                Some(m) => Err(InputError::new(
+                    file,
+                    lines.last().map_or(0, |l| l.no),
+                    m,
+                    InputErrorKind::Truncated(m),
+                )),
+                None => Ok(block),
+            };
+        };
+        match &l.item {
+            Item::Comment => {}
+            Item::Keyword { key, value, unit } => {
+                let Some(k) = allowed.iter().copied().find(|a| a == key) else {
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "",
+                        InputErrorKind::UnknownKeyword((*key).to_string()),
+                    ));
+                };
+                if let Some(u) = unit {
+                    return Err(InputError::new(file, l.no, k, InputErrorKind::UnknownUnit((*u).into())));
+                }
+                if block.get(k).is_some() {
+                    return Err(InputError::new(file, l.no, k, InputErrorKind::DuplicateKeyword(k.into())));
+                }
+                block.entries.push((k, value, l.no));
+            }
+            Item::Bare(tokens) => match end {
+                Some(m) if tokens.len() == 1 && tokens[0] == m => {
+                    *pos += 1;
+                    return Ok(block);
+                }
+                Some(m) => {
+                    let kind = if is_marker(tokens) {
+                        InputErrorKind::MissingKeyword(m)
+                    } else {
+                        InputErrorKind::UnexpectedLine(kvn::truncate(&tokens.join(" ")))
+                    };
+                    return Err(InputError::new(file, l.no, m, kind));
+                }
+                None => return Ok(block),
+            },
+        }
+        *pos += 1;
+    }
+}
+
+/// Is this bare line a block marker (`META_START`, `DATA_STOP`, …)?
+pub(crate) fn is_marker(tokens: &[&str]) -> bool {
+    tokens.len() == 1 && (tokens[0].ends_with("_START") || tokens[0].ends_with("_STOP"))
+}
+
+/// Parses the header: version keyword first, then `header_keys` until the first bare line.
+/// Returns the header and leaves `pos` on the first bare line.
+pub(crate) fn read_header<'a>(
+    lines: &[Line<'a>],
+    pos: &mut usize,
+    version_key: &'static str,
+    header_keys: &[&'static str],
+    file: &Path,
+) -> Result<(Header, Block<'a>)> {
+    if lines.iter().all(|l| matches!(l.item, Item::Comment)) {
+        return Err(InputError::new(file, 0, "", InputErrorKind::Empty));
+    }
+    match &lines[0].item {
+        Item::Keyword { key, value, .. } if *key == version_key => {
+            let v = value.trim();
+            if v != "1.0" && v != "2.0" {
+                return Err(InputError::new(
+                    file,
+                    lines[0].no,
+                    version_key,
+                    InputErrorKind::UnsupportedVersion(format!("{v} (this reader supports 1.0 and 2.0)")),
+                ));
+            }
+        }
+        _ => {
+            return Err(InputError::new(
+                file,
+                lines[0].no,
+                version_key,
+                InputErrorKind::MissingKeyword(version_key),
+            ));
+        }
+    }
+    *pos = 0;
+    let block = read_block(lines, pos, header_keys, None, lines[0].no, file)?;
+    let (version, _) = block.require(version_key, file)?;
+    let (creation_date, _) = block.require("CREATION_DATE", file)?;
+    let (originator, _) = block.require("ORIGINATOR", file)?;
+    Ok((
+        Header {
+            version: version.to_string(),
+            creation_date: creation_date.to_string(),
+            originator: originator.to_string(),
+        },
+        block,
+    ))
+}
+
+/// A parsed `TIME_SYSTEM`: the name as written and the hifitime carrier scale
+/// (TAI for systems hifitime does not model, see [`kvn::time_scale`]).
+pub(crate) fn time_system(block: &Block<'_>, file: &Path) -> Result<(String, Option<TimeScale>)> {
+    let (ts, _) = block.require("TIME_SYSTEM", file)?;
+    let name = ts.to_ascii_uppercase();
+    let scale = kvn::time_scale(&name);
+    Ok((name, scale))
+}
+
+/// Parses the epoch-valued keyword `key` of a block.
+pub(crate) fn block_epoch(
+    block: &Block<'_>,
+    key: &'static str,
+    scale: TimeScale,
+    file: &Path,
+) -> Result<Option<Epoch>> {
+    match block.get(key) {
+        None => Ok(None),
+        Some((v, line)) => kvn::epoch(v, scale).map(Some).map_err(|reason| {
+            InputError::new(file, line, key, InputErrorKind::Epoch { text: v.to_string(), reason })
+        }),
+    }
+}
+
+/// Checks `START ≤ USEABLE_START ≤ USEABLE_STOP ≤ STOP` (the ones present).
+pub(crate) fn check_time_order(
+    block: &Block<'_>,
+    times: &[(&'static str, Option<Epoch>)],
+    file: &Path,
+) -> Result<()> {
+    let present: Vec<(&'static str, Epoch)> =
+        times.iter().filter_map(|(k, e)| e.map(|e| (*k, e))).collect();
+    for w in present.windows(2) {
+        if w[1].1 < w[0].1 {
+            let line = block.get(w[1].0).map_or(block.line, |x| x.1);
+            return Err(InputError::new(
+                file,
+                line,
+                w[1].0,
+                InputErrorKind::InvalidValue(format!("{} is earlier than {}", w[1].0, w[0].0)),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A record's epoch text → `Epoch`, with the error naming field `EPOCH`.
+pub(crate) fn record_epoch(text: &str, scale: TimeScale, line: usize, file: &Path) -> Result<Epoch> {
+    kvn::epoch(text, scale).map_err(|reason| {
+        InputError::new(file, line, "EPOCH", InputErrorKind::Epoch { text: text.to_string(), reason })
+    })
+}
+
+/// Tolerance for data epochs outside `[START_TIME, STOP_TIME]`.
+pub(crate) const COVERAGE_TOLERANCE_NS: i128 = 1_000_000;
+
+/// Checks a record epoch against the segment's declared span.
+pub(crate) fn check_in_span(
+    e: Epoch,
+    start: Epoch,
+    stop: Epoch,
+    text: &str,
+    line: usize,
+    file: &Path,
+) -> Result<()> {
+    if (start - e).total_nanoseconds() > COVERAGE_TOLERANCE_NS
+        || (e - stop).total_nanoseconds() > COVERAGE_TOLERANCE_NS
+    {
+        return Err(InputError::new(
+            file,
+            line,
+            "EPOCH",
+            InputErrorKind::InvalidValue(format!(
+                "epoch {text} lies outside the segment's START_TIME..STOP_TIME"
+            )),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,245 @@
+//! The mission CSV layout: one file with every quantity, one row per sample.
+//!
+//! ```text
+//! # any comment line starts with '#'
+//! # name: Itokawa proximity scenario          (optional metadata, `# key: value`)
+//! # epoch0: 2005-09-12T00:00:00.000000000 TDB (absolute epoch of t = 0; default "unknown TDB")
+//! # time_system: UTC                          (scale of an `epoch` column; default TDB)
+//! # spin_axis_t: 0 0 1                        (target spin axis in {T}; default +z)
+//! t,rx,ry,rz,vx,vy,vz,qw_nt,qx_nt,qy_nt,qz_nt,sx,sy,sz,qw_nc,qx_nc,qy_nc,qz_nc
+//! 0,1500,0,0,0,0.05,0,1,0,0,0,1,0,0,1,0,0,0
+//! ```
+//!
+//! Columns (comma separated, any order, names case-insensitive, surrounding spaces ignored):
+//!
+//! | column | meaning | unit (default; allowed annotations) |
+//! |---|---|---|
+//! | `t` *or* `epoch` | time since `epoch0`, or a CCSDS epoch (`YYYY-MM-DDThh:mm:ss.fff` or `YYYY-DDDThh:mm:ss`) in `time_system` | s (`[s]`, `[min]`, `[h]`) |
+//! | `rx ry rz` | spacecraft position ᴺr_C relative to the target centre, in {N} | m (`[m]`, `[km]`) |
+//! | `vx vy vz` | spacecraft velocity ᴺv_C | m/s (`[m/s]`, `[km/s]`) |
+//! | `qw_nt qx_nt qy_nt qz_nt` | target attitude `R_N/T` as a Hamilton unit quaternion, scalar first, active convention (rotates {T} components into {N}) | – |
+//! | `sx sy sz` | unit vector from the target to the Sun, in {N} | – |
+//! | `qw_nc qx_nc qy_nc qz_nc` | optional (all four or none): spacecraft attitude `R_N/C` | – |
+//!
+//! A unit annotation follows the name in brackets, e.g. `rx [km]`; unknown units are refused.
+//! Quaternions and the Sun vector must be unit within
+//! [`crate::input_error::QUATERNION_NORM_TOLERANCE`] / [`crate::input_error::UNIT_VECTOR_TOLERANCE`]
+//! and are renormalised. Times must increase strictly. Unknown columns are refused (a typo
+//! would otherwise drop data). Lines longer than [`crate::input_error::MAX_LINE_BYTES`] are refused.
+
+use std::path::Path;
+
+use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
+
+use crate::ccsds::kvn;
+use crate::input_error::{
+    InputError, InputErrorKind, Result, MAX_LINE_BYTES, QUATERNION_NORM_TOLERANCE, UNIT_VECTOR_TOLERANCE,
+};
+use crate::mission::{Mission, MissionSample};
+
+/// Column names, in the order [`crate::export::csv`] writes them.
+pub const COLUMNS: [&str; 18] = [
+    "t", "rx", "ry", "rz", "vx", "vy", "vz", "qw_nt", "qx_nt", "qy_nt", "qz_nt", "sx", "sy", "sz", "qw_nc", "qx_nc",
+    "qy_nc", "qz_nc",
+];
+
+const T_UNITS: &[(&str, f64)] = &[("s", 1.0), ("min", 60.0), ("h", 3600.0)];
+const R_UNITS: &[(&str, f64)] = &[("m", 1.0), ("km", 1e3)];
+const V_UNITS: &[(&str, f64)] = &[("m/s", 1.0), ("km/s", 1e3)];
+const NO_UNITS: &[(&str, f64)] = &[("", 1.0), ("-", 1.0)];
+
+/// Reads a mission CSV file (layout in the module doc).
+pub fn from_path(path: &Path) -> Result<Mission> {
+    let text = crate::input_error::read_text(path)?;
+    parse(&text, path)
+}
+
+/// Parses mission CSV text; `source` names it in errors.
+pub fn parse(text: &str, source: &Path) -> Result<Mission> {
+    let file = source;
+    let err = |line: usize, field: &'static str, kind: InputErrorKind| InputError::new(file, line, field, kind);
+    let mut name = String::from("CSV mission");
+    let mut epoch0: Option<String> = None;
+    let mut time_system = String::from("TDB");
+    let mut spin_axis_t = Vector3::z_axis();
+    // column index -> (static name, SI factor)
+    let mut cols: Option<Vec<(&'static str, f64)>> = None;
+    let mut has_epoch = false;
+    let mut samples: Vec<MissionSample> = Vec::new();
+    let mut lines_of: Vec<usize> = Vec::new();
+    let mut first_epoch: Option<hifitime::Epoch> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let no = i + 1;
+        if raw.len() > MAX_LINE_BYTES {
+            return Err(err(no, "", InputErrorKind::LineTooLong { len: raw.len() }));
+        }
+        let line = raw.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(c) = line.strip_prefix('#') {
+            if let Some((k, v)) = c.split_once(':') {
+                let v = v.trim();
+                match k.trim().to_ascii_lowercase().as_str() {
+                    "name" => name = v.to_string(),
+                    "epoch0" => epoch0 = Some(v.to_string()),
+                    "time_system" => time_system = v.to_ascii_uppercase(),
+                    "spin_axis_t" => {
+                        let p: Vec<&str> = v.split_whitespace().collect();
+                        if p.len() != 3 {
+                            return Err(err(no, "spin_axis_t", InputErrorKind::FieldCount { expected: "3".into(), found: p.len() }));
+                        }
+                        let mut a = [0.0; 3];
+                        for (j, x) in p.iter().enumerate() {
+                            a[j] = kvn::number(x).map_err(|k| err(no, "spin_axis_t", k))?;
+                        }
+                        let v = Vector3::from(a);
+                        spin_axis_t = Unit::try_new(v, 1e-12)
+                            .ok_or_else(|| err(no, "spin_axis_t", InputErrorKind::NonUnitVector { norm: v.norm() }))?;
+                    }
+                    _ => {}
+                }
+            }
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let Some(cols) = cols.as_ref() else {
+            // Header.
+            let mut c: Vec<(&'static str, f64)> = Vec::new();
+            for f in &fields {
+                let (n, unit) = match f.find('[') {
+                    Some(p) if f.ends_with(']') => (f[..p].trim(), Some(f[p + 1..f.len() - 1].trim())),
+                    _ => (*f, None),
+                };
+                let lower = n.to_ascii_lowercase();
+                let stat: &'static str = if lower == "epoch" {
+                    "epoch"
+                } else {
+                    COLUMNS.iter().copied().find(|c| *c == lower).ok_or_else(|| {
+                        err(no, "", InputErrorKind::UnknownKeyword(format!("CSV column `{n}`")))
+                    })?
+                };
+                if c.iter().any(|x| x.0 == stat) {
+                    return Err(err(no, stat, InputErrorKind::DuplicateKeyword(stat.into())));
+                }
+                let units = match stat {
+                    "t" => T_UNITS,
+                    "rx" | "ry" | "rz" => R_UNITS,
+                    "vx" | "vy" | "vz" => V_UNITS,
+                    _ => NO_UNITS,
+                };
+                let factor = if stat == "epoch" {
+                    if let Some(u) = unit {
+                        return Err(err(no, "epoch", InputErrorKind::UnknownUnit(u.into())));
+                    }
+                    1.0
+                } else {
+                    kvn::unit_factor(unit, units).map_err(|k| err(no, stat, k))?
+                };
+                c.push((stat, factor));
+            }
+            has_epoch = c.iter().any(|x| x.0 == "epoch");
+            let has_t = c.iter().any(|x| x.0 == "t");
+            if has_t && has_epoch {
+                return Err(err(no, "t", InputErrorKind::InvalidValue("give a `t` or an `epoch` column, not both".into())));
+            }
+            if !has_t && !has_epoch {
+                return Err(err(no, "t", InputErrorKind::MissingColumn("t (or epoch)".into())));
+            }
+            for req in &COLUMNS[1..14] {
+                if !c.iter().any(|x| x.0 == *req) {
+                    return Err(err(no, req, InputErrorKind::MissingColumn((*req).into())));
+                }
+            }
+            let nc = COLUMNS[14..].iter().filter(|r| c.iter().any(|x| x.0 == **r)).count();
+            if nc != 0 && nc != 4 {
+                let missing = COLUMNS[14..].iter().find(|r| !c.iter().any(|x| x.0 == **r)).copied().unwrap_or("qw_nc");
+                return Err(err(no, missing, InputErrorKind::MissingColumn(format!("{missing} (give all four qw_nc..qz_nc or none)"))));
+            }
+            cols = Some(c);
+            continue;
+        };
+        if fields.len() != cols.len() {
+            return Err(err(no, "", InputErrorKind::FieldCount { expected: format!("{} (header)", cols.len()), found: fields.len() }));
+        }
+        let mut val = [0.0f64; 18];
+        let mut have_nc = false;
+        let mut epoch_t: Option<f64> = None;
+        for (f, (cname, factor)) in fields.iter().zip(cols) {
+            if *cname == "epoch" {
+                let scale = kvn::time_scale(&time_system).unwrap_or(hifitime::TimeScale::TAI);
+                let e = kvn::epoch(f, scale).map_err(|reason| err(no, "epoch", InputErrorKind::Epoch { text: (*f).into(), reason }))?;
+                let e0 = *first_epoch.get_or_insert(e);
+                epoch_t = Some((e - e0).to_seconds());
+                continue;
+            }
+            let x = kvn::number(f).map_err(|k| err(no, cname, k))? * factor;
+            let idx = COLUMNS.iter().position(|c| c == cname).unwrap_or(0);
+            val[idx] = x;
+            if idx >= 14 {
+                have_nc = true;
+            }
+        }
+        let t = epoch_t.unwrap_or(val[0]);
+        let quat = |w: f64, x: f64, y: f64, z: f64, field: &'static str| -> Result<UnitQuaternion<f64>> {
+            let q = Quaternion::new(w, x, y, z);
+            let norm = q.norm();
+            if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                return Err(err(no, field, InputErrorKind::NonUnitQuaternion { norm }));
+            }
+            Ok(UnitQuaternion::new_normalize(q))
+        };
+        let q_n_t = quat(val[7], val[8], val[9], val[10], "qw_nt")?;
+        let s = Vector3::new(val[11], val[12], val[13]);
+        let sn = s.norm();
+        if (sn - 1.0).abs() > UNIT_VECTOR_TOLERANCE {
+            return Err(err(no, "sx", InputErrorKind::NonUnitVector { norm: sn }));
+        }
+        let q_n_c = if have_nc { Some(quat(val[14], val[15], val[16], val[17], "qw_nc")?) } else { None };
+        if let (Some(prev), Some(&pl)) = (samples.last(), lines_of.last()) {
+            let field = if has_epoch { "epoch" } else { "t" };
+            if t < prev.t {
+                return Err(err(no, field, InputErrorKind::NonMonotonic { epoch: format!("{t} s"), previous_line: pl }));
+            }
+            if t == prev.t {
+                return Err(err(no, field, InputErrorKind::DuplicateEpoch { epoch: format!("{t} s"), previous_line: pl }));
+            }
+        }
+        samples.push(MissionSample {
+            t,
+            r_n: Vector3::new(val[1], val[2], val[3]),
+            v_n: Vector3::new(val[4], val[5], val[6]),
+            q_n_t,
+            sun_n: Unit::new_normalize(s),
+            q_n_c,
+        });
+        lines_of.push(no);
+    }
+    if cols.is_none() {
+        return Err(err(0, "", InputErrorKind::Empty));
+    }
+    if samples.is_empty() {
+        return Err(err(0, "", InputErrorKind::Empty));
+    }
+    let epoch0 = match (epoch0, first_epoch) {
+        (Some(e), _) => e,
+        (None, Some(e)) => {
+            let scale = kvn::time_scale(&time_system).unwrap_or(hifitime::TimeScale::TAI);
+            format!("{} {}", kvn::format_epoch(&e, scale), time_system)
+        }
+        (None, None) => format!("unknown {time_system}"),
+    };
+    Ok(Mission { name, epoch0, spin_axis_t, samples })
+}
+
+impl Mission {
+    /// Reads a mission from the CSV layout of [`crate::csv_mission`].
+    pub fn from_csv(path: &Path) -> Result<Mission> {
+        from_path(path)
+    }
+
+    /// [`Mission::from_csv`] on text; `source_name` names it in errors.
+    pub fn from_csv_str(text: &str, source_name: &str) -> Result<Mission> {
+        parse(text, Path::new(source_name))
+    }
+}

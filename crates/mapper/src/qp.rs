@@ -1,0 +1,322 @@
+//! Quadratic sub-problems of the SQP, solved by Clarabel. This is the only module of the crate
+//! that imports `clarabel`.
+//!
+//! Two entry points:
+//! - [`DenseQp`]: a general convex QP `min ½ zᵀPz + qᵀz  s.t.  A z ≤ b` (dense, small), used by
+//!   the tests to check that every solver status reaches the caller explicitly;
+//! - [`ElasticQp`]: the SQP step problem in 3 variables with ℓ1 elastic slacks,
+//!   `min ½ dᵀBd + gᵀd + ρ Σ tⱼ  s.t.  cⱼ + aⱼᵀd ≤ tⱼ, tⱼ ≥ 0, lo ≤ d ≤ hi`, which is feasible
+//!   whenever `lo ≤ hi`, so an infeasible linearisation still gives a step.
+//!
+//! Clarabel settings are always `verbose = false`, `presolve_enable = false`,
+//! `input_sparse_dropzeros = false` (explicit zeros kept), one thread. The problem is rebuilt
+//! for every solve: the screened row set changes every SQP iteration, so a fixed sparsity
+//! pattern for `update_*` does not exist; the setup cost is measured in `benches/sqp.rs`.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// What a QP solve ended with. Every Clarabel status is mapped explicitly.
+#[derive(Clone, Debug, PartialEq)]
+pub enum QpOutcome<S> {
+    /// Solved to full accuracy.
+    Solved(S),
+    /// Clarabel's `AlmostSolved`: a solution at reduced accuracy (not `Solved`).
+    AlmostSolved(S),
+    /// Primal infeasible (also `AlmostPrimalInfeasible`).
+    Infeasible,
+    /// Dual infeasible, i.e. the objective is unbounded below (also `AlmostDualInfeasible`).
+    Unbounded,
+    /// Clarabel stopped without an answer (iteration/time limit, numerical error, lack of
+    /// progress, callback, or a setup error).
+    Failed(QpFailure),
+}
+
+/// Why Clarabel failed to answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpFailure {
+    /// `MaxIterations`.
+    IterationLimit,
+    /// `MaxTime`.
+    TimeLimit,
+    /// `NumericalError`.
+    Numerical,
+    /// `InsufficientProgress`.
+    InsufficientProgress,
+    /// `CallbackTerminated` or `Unsolved` (should not happen).
+    NotRun,
+    /// The problem data were rejected at setup (dimensions, non-finite values, `lo > hi`).
+    BadData,
+}
+
+impl<S> QpOutcome<S> {
+    /// The solution when `Solved` or `AlmostSolved`.
+    pub fn solution(&self) -> Option<&S> {
+        match self {
+            QpOutcome::Solved(s) | QpOutcome::AlmostSolved(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// Raw primal/dual result of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QpSolution {
+    /// Primal solution z.
+    pub z: Vec<f64>,
+    /// Multipliers of the rows of `A z ≤ b` (≥ 0).
+    pub multipliers: Vec<f64>,
+    /// Objective value at z.
+    pub objective: f64,
+    /// Clarabel interior-point iterations.
+    pub iterations: u32,
+}
+
+/// A dense convex QP `min ½ zᵀPz + qᵀz  s.t.  A z ≤ b` (P symmetric positive semidefinite,
+/// row-major `n × n`; A row-major `m × n`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenseQp {
+    /// Number of variables.
+    pub n: usize,
+    /// `P`, row-major `n × n`, symmetric (only the upper triangle is read).
+    pub p: Vec<f64>,
+    /// `q`, length n.
+    pub q: Vec<f64>,
+    /// `A`, row-major `m × n`.
+    pub a: Vec<f64>,
+    /// `b`, length m.
+    pub b: Vec<f64>,
+}
+
+impl DenseQp {
+    /// Solves the QP with Clarabel.
+    ///
+    /// # Errors
+    /// Never panics: inconsistent dimensions or non-finite data give
+    /// `QpOutcome::Failed(QpFailure::BadData)`.
+    pub fn solve(&self) -> QpOutcome<QpSolution> {
+        let n = self.n;
+        if n == 0 || self.p.len() != n * n || self.q.len() != n || self.a.len() % n != 0 {
+            return QpOutcome::Failed(QpFailure::BadData);
+        }
+        let m = self.a.len() / n;
+        if self.b.len() != m {
+            return QpOutcome::Failed(QpFailure::BadData);
+        }
+        let mut pt = Triplets::default();
+        for c in 0..n {
+            for r in 0..=c {
+                pt.push(r, c, self.p[r * n + c]);
+            }
+        }
+        let mut at = Triplets::default();
+        for r in 0..m {
+            for c in 0..n {
+                at.push(r, c, self.a[r * n + c]);
+            }
+        }
+        run(n, m, pt, &self.q, at, &self.b)
+    }
+}
+
+/// Column-sorted triplets for a CSC matrix (entries pushed in any order).
+#[derive(Default)]
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    fn push(&mut self, r: usize, c: usize, v: f64) {
+        self.rows.push(r);
+        self.cols.push(c);
+        self.vals.push(v);
+    }
+
+    /// CSC with explicit zeros kept, entries sorted by (column, row).
+    fn into_csc(self, m: usize, n: usize) -> CscMatrix<f64> {
+        let mut idx: Vec<usize> = (0..self.vals.len()).collect();
+        idx.sort_by_key(|&k| (self.cols[k], self.rows[k]));
+        let mut colptr = vec![0usize; n + 1];
+        for &k in &idx {
+            colptr[self.cols[k] + 1] += 1;
+        }
+        for c in 0..n {
+            colptr[c + 1] += colptr[c];
+        }
+        let rowval = idx.iter().map(|&k| self.rows[k]).collect();
+        let nzval = idx.iter().map(|&k| self.vals[k]).collect();
+        CscMatrix::new(m, n, colptr, rowval, nzval)
+    }
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        max_threads: 1,
+        ..DefaultSettings::default()
+    }
+}
+
+fn run(
+    n: usize,
+    m: usize,
+    p: Triplets,
+    q: &[f64],
+    a: Triplets,
+    b: &[f64],
+) -> QpOutcome<QpSolution> {
+    let finite = p.vals.iter().chain(&a.vals).chain(q).chain(b).all(|v| v.is_finite());
+    if !finite {
+        return QpOutcome::Failed(QpFailure::BadData);
+    }
+    let p = p.into_csc(n, n);
+    let a = a.into_csc(m, n);
+    let cones = [SupportedConeT::NonnegativeConeT(m)];
+    let mut solver = match DefaultSolver::new(&p, q, &a, b, &cones, settings()) {
+        Ok(s) => s,
+        Err(_) => return QpOutcome::Failed(QpFailure::BadData),
+    };
+    solver.solve();
+    let sol = &solver.solution;
+    let pack = || QpSolution {
+        z: sol.x.clone(),
+        multipliers: sol.z.clone(),
+        objective: sol.obj_val,
+        iterations: sol.iterations,
+    };
+    match sol.status {
+        SolverStatus::Solved => QpOutcome::Solved(pack()),
+        SolverStatus::AlmostSolved => QpOutcome::AlmostSolved(pack()),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            QpOutcome::Infeasible
+        }
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
+            QpOutcome::Unbounded
+        }
+        SolverStatus::MaxIterations => QpOutcome::Failed(QpFailure::IterationLimit),
+        SolverStatus::MaxTime => QpOutcome::Failed(QpFailure::TimeLimit),
+        SolverStatus::NumericalError => QpOutcome::Failed(QpFailure::Numerical),
+        SolverStatus::InsufficientProgress => {
+            QpOutcome::Failed(QpFailure::InsufficientProgress)
+        }
+        SolverStatus::CallbackTerminated | SolverStatus::Unsolved => {
+            QpOutcome::Failed(QpFailure::NotRun)
+        }
+    }
+}
+
+/// The SQP step problem in the 3 (scaled) variables d with ℓ1 elastic slacks:
+///
+/// `min ½ dᵀBd + gᵀd + ρ Σⱼ tⱼ  s.t.  cⱼ + aⱼᵀd ≤ tⱼ,  tⱼ ≥ 0,  lo ≤ d ≤ hi`.
+#[derive(Clone, Copy, Debug)]
+pub struct ElasticQp<'a> {
+    /// Hessian model B (symmetric positive definite), row-major.
+    pub hessian: &'a [[f64; 3]; 3],
+    /// Cost gradient g.
+    pub gradient: &'a [f64; 3],
+    /// Linearised constraint rows aⱼ.
+    pub rows: &'a [[f64; 3]],
+    /// Constraint values cⱼ (same length as `rows`).
+    pub values: &'a [f64],
+    /// ℓ1 penalty ρ > 0 on the elastic slacks.
+    pub penalty: f64,
+    /// Lower bound of d (trust region ∩ variable bounds).
+    pub lower: [f64; 3],
+    /// Upper bound of d.
+    pub upper: [f64; 3],
+}
+
+/// Solution of an [`ElasticQp`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElasticStep {
+    /// The step d.
+    pub d: [f64; 3],
+    /// Elastic slacks tⱼ ≥ 0 (0 where the linearisation is satisfied).
+    pub slacks: Vec<f64>,
+    /// Multipliers λⱼ ∈ [0, ρ] of the linearised rows.
+    pub multipliers: Vec<f64>,
+    /// Net multipliers of the box `lo ≤ d ≤ hi` (upper minus lower).
+    pub box_multipliers: [f64; 3],
+    /// Model value `½ dᵀBd + gᵀd + ρ Σ tⱼ`.
+    pub objective: f64,
+    /// Clarabel iterations.
+    pub iterations: u32,
+}
+
+impl ElasticQp<'_> {
+    /// Solves the step problem with Clarabel.
+    ///
+    /// Returns `Failed(BadData)` when `rows` and `values` differ in length, data are not finite
+    /// or `lo > hi`; `Infeasible` cannot otherwise occur (the slacks absorb any violation).
+    pub fn solve(&self) -> QpOutcome<ElasticStep> {
+        let m = self.rows.len();
+        if self.values.len() != m
+            || !(self.penalty > 0.0 && self.penalty.is_finite())
+            || (0..3).any(|i| !(self.lower[i] <= self.upper[i]))
+        {
+            return QpOutcome::Failed(QpFailure::BadData);
+        }
+        let n = 3 + m;
+        let rows_total = 2 * m + 6;
+        let mut p = Triplets::default();
+        for c in 0..3 {
+            for r in 0..=c {
+                p.push(r, c, 0.5 * (self.hessian[r][c] + self.hessian[c][r]));
+            }
+        }
+        let mut q = Vec::with_capacity(n);
+        q.extend_from_slice(self.gradient);
+        q.resize(n, self.penalty);
+        let mut a = Triplets::default();
+        let mut b = Vec::with_capacity(rows_total);
+        for (j, (row, &c)) in self.rows.iter().zip(self.values).enumerate() {
+            for (i, &v) in row.iter().enumerate() {
+                a.push(j, i, v);
+            }
+            a.push(j, 3 + j, -1.0);
+            b.push(-c);
+        }
+        for j in 0..m {
+            a.push(m + j, 3 + j, -1.0);
+            b.push(0.0);
+        }
+        for i in 0..3 {
+            a.push(2 * m + i, i, 1.0);
+            b.push(self.upper[i]);
+        }
+        for i in 0..3 {
+            a.push(2 * m + 3 + i, i, -1.0);
+            b.push(-self.lower[i]);
+        }
+        let map = |s: QpSolution| {
+            let d = [s.z[0], s.z[1], s.z[2]];
+            let slacks = s.z[3..].iter().map(|t| t.max(0.0)).collect();
+            let multipliers = s.multipliers[..m].to_vec();
+            let mut box_multipliers = [0.0; 3];
+            for (i, bm) in box_multipliers.iter_mut().enumerate() {
+                *bm = s.multipliers[2 * m + i] - s.multipliers[2 * m + 3 + i];
+            }
+            ElasticStep {
+                d,
+                slacks,
+                multipliers,
+                box_multipliers,
+                objective: s.objective,
+                iterations: s.iterations,
+            }
+        };
+        match run(n, rows_total, p, &q, a, &b) {
+            QpOutcome::Solved(s) => QpOutcome::Solved(map(s)),
+            QpOutcome::AlmostSolved(s) => QpOutcome::AlmostSolved(map(s)),
+            QpOutcome::Infeasible => QpOutcome::Infeasible,
+            QpOutcome::Unbounded => QpOutcome::Unbounded,
+            QpOutcome::Failed(f) => QpOutcome::Failed(f),
+        }
+    }
+}
