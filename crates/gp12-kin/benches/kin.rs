@@ -1,1 +1,108 @@
-fn main() {}
+//! Criterion benchmarks of gp12-kin, with rs-opw-kinematics 3 for the same GP12 as baseline.
+//!
+//! Every benchmark cycles through the same fixed set of 1,000 joint vectors / poses drawn
+//! from a seeded ChaCha8 RNG within the datasheet limits, one call per iteration, so the
+//! reported time is per call. Run with
+//! `cargo bench -p gp12-kin --bench kin -- --warm-up-time 1 --measurement-time 3`.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gp12_kin::nalgebra::{Isometry3, Vector3, Vector6};
+use gp12_kin::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rs_opw_kinematics::glam::{DQuat, DVec3};
+use rs_opw_kinematics::kinematic_traits::{Kinematics, Pose};
+use rs_opw_kinematics::kinematics_impl::OPWKinematics;
+use rs_opw_kinematics::parameters::opw_kinematics::Parameters;
+
+const N: usize = 1_000;
+
+struct Fixture {
+    robot: Gp12,
+    qs: Vec<Joints>,
+    poses: Vec<Isometry3<f64>>,
+    twists: Vec<Vector6<f64>>,
+    jacobians: Vec<gp12_kin::nalgebra::Matrix6<f64>>,
+    opw: OPWKinematics,
+    opw_poses: Vec<Pose>,
+}
+
+/// The GP12 in OPW parameters (mapping derived in tests/opw_cross_check.rs).
+fn gp12_opw() -> OPWKinematics {
+    OPWKinematics::new(Parameters {
+        a1: 0.155,
+        a2: -0.200,
+        b: 0.0,
+        c1: 0.450,
+        c2: 0.614,
+        c3: 0.640,
+        c4: 0.100,
+        offsets: [0.0, 0.0, -FRAC_PI_2, 0.0, 0.0, 0.0],
+        sign_corrections: [1, 1, -1, -1, -1, -1],
+        dof: 6,
+    })
+}
+
+fn fixture() -> Fixture {
+    let robot = Gp12::datasheet();
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let qs: Vec<Joints> = (0..N)
+        .map(|_| core::array::from_fn(|i| rng.gen_range(robot.limits.lower[i]..=robot.limits.upper[i])))
+        .collect();
+    let poses: Vec<_> = qs.iter().map(|q| fk(&robot, q).unwrap().t_g_ee).collect();
+    let twists = (0..N)
+        .map(|_| Vector6::from_fn(|_, _| rng.gen_range(-1.0..1.0)))
+        .collect();
+    let jacobians = qs.iter().map(|q| jacobian(&robot, q).unwrap()).collect();
+    let opw_poses = poses
+        .iter()
+        .map(|t| {
+            let t = t * Isometry3::rotation(Vector3::z() * PI);
+            let (p, q) = (t.translation.vector, t.rotation.coords);
+            Pose::from_parts(DVec3::new(p.x, p.y, p.z), DQuat::from_xyzw(q.x, q.y, q.z, q.w))
+        })
+        .collect();
+    Fixture { robot, qs, poses, twists, jacobians, opw: gp12_opw(), opw_poses }
+}
+
+fn benches(c: &mut Criterion) {
+    let f = fixture();
+    let r = &f.robot;
+    let mut g = c.benchmark_group("gp12");
+    macro_rules! cycle {
+        ($name:expr, |$i:ident| $body:expr) => {{
+            let mut $i = 0usize;
+            g.bench_function($name, |b| {
+                b.iter(|| {
+                    $i = ($i + 1) % N;
+                    black_box($body)
+                })
+            });
+        }};
+    }
+    cycle!("fk", |i| fk(r, black_box(&f.qs[i])));
+    cycle!("ik_continuous_no_previous", |i| ik(
+        r,
+        black_box(&f.poses[i]),
+        &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None }
+    ));
+    cycle!("ik_continuous_previous", |i| ik(
+        r,
+        black_box(&f.poses[i]),
+        &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(f.qs[i]) }
+    ));
+    cycle!("ik_nearest", |i| ik(r, black_box(&f.poses[i]), &IkRequest::Nearest { previous: f.qs[i] }));
+    cycle!("ik_all", |i| ik_all(r, black_box(&f.poses[i])));
+    cycle!("jacobian", |i| jacobian(r, black_box(&f.qs[i])));
+    cycle!("ivk", |i| ivk(r, black_box(&f.qs[i]), black_box(&f.twists[i])));
+    cycle!("manipulability", |i| manipulability(black_box(&f.jacobians[i])));
+    cycle!("opw_forward", |i| f.opw.forward(black_box(&f.qs[i])));
+    cycle!("opw_inverse", |i| f.opw.inverse(black_box(&f.opw_poses[i])));
+    g.finish();
+}
+
+criterion_group!(kin, benches);
+criterion_main!(kin);

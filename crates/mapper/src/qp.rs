@@ -14,9 +14,7 @@
 //! pattern for `update_*` does not exist; the setup cost is measured in `benches/sqp.rs`.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// What a QP solve ended with. Every Clarabel status is mapped explicitly.
 #[derive(Clone, Debug, PartialEq)]
@@ -171,7 +169,13 @@ fn run(
     a: Triplets,
     b: &[f64],
 ) -> QpOutcome<QpSolution> {
-    let finite = p.vals.iter().chain(&a.vals).chain(q).chain(b).all(|v| v.is_finite());
+    let finite = p
+        .vals
+        .iter()
+        .chain(&a.vals)
+        .chain(q)
+        .chain(b)
+        .all(|v| v.is_finite());
     if !finite {
         return QpOutcome::Failed(QpFailure::BadData);
     }
@@ -196,15 +200,11 @@ fn run(
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             QpOutcome::Infeasible
         }
-        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-            QpOutcome::Unbounded
-        }
+        SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => QpOutcome::Unbounded,
         SolverStatus::MaxIterations => QpOutcome::Failed(QpFailure::IterationLimit),
         SolverStatus::MaxTime => QpOutcome::Failed(QpFailure::TimeLimit),
         SolverStatus::NumericalError => QpOutcome::Failed(QpFailure::Numerical),
-        SolverStatus::InsufficientProgress => {
-            QpOutcome::Failed(QpFailure::InsufficientProgress)
-        }
+        SolverStatus::InsufficientProgress => QpOutcome::Failed(QpFailure::InsufficientProgress),
         SolverStatus::CallbackTerminated | SolverStatus::Unsolved => {
             QpOutcome::Failed(QpFailure::NotRun)
         }

@@ -359,7 +359,11 @@ impl<P: Problem> Runner<'_, P> {
                 let h = rel * pt.x[i].abs().max(b.scale[i]);
                 let (fa, fb, width) = match self.s.finite_difference {
                     FiniteDifference::Forward => {
-                        let sign = if b.periodic[i] || pt.x[i] + h <= b.upper[i] { 1.0 } else { -1.0 };
+                        let sign = if b.periodic[i] || pt.x[i] + h <= b.upper[i] {
+                            1.0
+                        } else {
+                            -1.0
+                        };
                         let mut xh = pt.x;
                         xh[i] += sign * h;
                         let xh = project(&b, &xh);
@@ -461,7 +465,11 @@ fn damped_bfgs(b: &mut [[f64; 3]; 3], s: &[f64; 3], y: &[f64; 3], first: bool) -
     if sbs <= 0.0 || !sbs.is_finite() {
         return false;
     }
-    let theta = if sy >= 0.2 * sbs { 1.0 } else { 0.8 * sbs / (sbs - sy) };
+    let theta = if sy >= 0.2 * sbs {
+        1.0
+    } else {
+        0.8 * sbs / (sbs - sy)
+    };
     let mut r = [0.0; 3];
     for i in 0..3 {
         r[i] = theta * y[i] + (1.0 - theta) * bs[i];
@@ -518,10 +526,25 @@ pub fn solve<P: Problem>(
     let s = *settings;
     let b = bounds;
     let x = project(&b, x0);
-    let mut cur = Point { x, f: 0.0, c: vec![0.0; m], g: [0.0; 3], jac: vec![[0.0; 3]; m] };
-    cur.f = run.eval_into(&x, &mut cur.c).map_err(SqpError::InitialEvaluation)?;
-    run.gradients(&mut cur).map_err(SqpError::InitialEvaluation)?;
-    let mut trial = Point { x, f: 0.0, c: vec![0.0; m], g: [0.0; 3], jac: vec![[0.0; 3]; m] };
+    let mut cur = Point {
+        x,
+        f: 0.0,
+        c: vec![0.0; m],
+        g: [0.0; 3],
+        jac: vec![[0.0; 3]; m],
+    };
+    cur.f = run
+        .eval_into(&x, &mut cur.c)
+        .map_err(SqpError::InitialEvaluation)?;
+    run.gradients(&mut cur)
+        .map_err(SqpError::InitialEvaluation)?;
+    let mut trial = Point {
+        x,
+        f: 0.0,
+        c: vec![0.0; m],
+        g: [0.0; 3],
+        jac: vec![[0.0; 3]; m],
+    };
 
     let mut hess = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let mut first_update = true;
@@ -718,8 +741,11 @@ pub fn solve<P: Problem>(
             break SqpStatus::Infeasible;
         }
     };
-    let (max_constraint, max_constraint_index) =
-        if m == 0 { (f64::NEG_INFINITY, 0) } else { max_index(&cur.c) };
+    let (max_constraint, max_constraint_index) = if m == 0 {
+        (f64::NEG_INFINITY, 0)
+    } else {
+        max_index(&cur.c)
+    };
     Ok(SqpReport {
         x: cur.x,
         cost: cur.f,
@@ -764,8 +790,10 @@ where
     if starts.is_empty() {
         return Err(SqpError::NoStart);
     }
-    let reports: Vec<Result<SqpReport, SqpError>> =
-        starts.par_iter().map(|x0| solve(&mut make(), x0, settings)).collect();
+    let reports: Vec<Result<SqpReport, SqpError>> = starts
+        .par_iter()
+        .map(|x0| solve(&mut make(), x0, settings))
+        .collect();
     let reports: Vec<SqpReport> = reports.into_iter().collect::<Result<_, _>>()?;
     let tol = settings.feasibility_tolerance;
     let mut best = 0;

@@ -18,8 +18,14 @@ fn dense_qp_known_solution_and_multiplier() {
         b: vec![1.0],
     };
     let out = qp.solve();
-    let QpOutcome::Solved(s) = out else { panic!("{out:?}") };
-    assert!((s.z[0] - 0.5).abs() < 1e-7 && (s.z[1] - 0.5).abs() < 1e-7, "{:?}", s.z);
+    let QpOutcome::Solved(s) = out else {
+        panic!("{out:?}")
+    };
+    assert!(
+        (s.z[0] - 0.5).abs() < 1e-7 && (s.z[1] - 0.5).abs() < 1e-7,
+        "{:?}",
+        s.z
+    );
     assert!((s.multipliers[0] - 0.5).abs() < 1e-6);
     assert!((s.objective - (-0.75)).abs() < 1e-7);
 }
@@ -27,22 +33,46 @@ fn dense_qp_known_solution_and_multiplier() {
 #[test]
 fn dense_qp_infeasible_is_reported() {
     // x ≤ −1 and −x ≤ −1 (x ≥ 1).
-    let qp = DenseQp { n: 1, p: vec![1.0], q: vec![0.0], a: vec![1.0, -1.0], b: vec![-1.0, -1.0] };
+    let qp = DenseQp {
+        n: 1,
+        p: vec![1.0],
+        q: vec![0.0],
+        a: vec![1.0, -1.0],
+        b: vec![-1.0, -1.0],
+    };
     assert_eq!(qp.solve(), QpOutcome::Infeasible);
 }
 
 #[test]
 fn dense_qp_unbounded_is_reported() {
     // min −x with x free below only... x ≥ 0 only: unbounded above.
-    let qp = DenseQp { n: 1, p: vec![0.0], q: vec![-1.0], a: vec![-1.0], b: vec![0.0] };
+    let qp = DenseQp {
+        n: 1,
+        p: vec![0.0],
+        q: vec![-1.0],
+        a: vec![-1.0],
+        b: vec![0.0],
+    };
     assert_eq!(qp.solve(), QpOutcome::Unbounded);
 }
 
 #[test]
 fn dense_qp_bad_data() {
-    let qp = DenseQp { n: 2, p: vec![1.0], q: vec![0.0], a: vec![], b: vec![] };
+    let qp = DenseQp {
+        n: 2,
+        p: vec![1.0],
+        q: vec![0.0],
+        a: vec![],
+        b: vec![],
+    };
     assert_eq!(qp.solve(), QpOutcome::Failed(QpFailure::BadData));
-    let qp = DenseQp { n: 1, p: vec![f64::NAN], q: vec![0.0], a: vec![1.0], b: vec![1.0] };
+    let qp = DenseQp {
+        n: 1,
+        p: vec![f64::NAN],
+        q: vec![0.0],
+        a: vec![1.0],
+        b: vec![1.0],
+    };
     assert_eq!(qp.solve(), QpOutcome::Failed(QpFailure::BadData));
 }
 
@@ -62,7 +92,9 @@ fn elastic_qp_feasible_linearisation_has_zero_slack() {
         lower: [-1.0; 3],
         upper: [1.0; 3],
     };
-    let QpOutcome::Solved(s) = qp.solve() else { panic!() };
+    let QpOutcome::Solved(s) = qp.solve() else {
+        panic!()
+    };
     assert!((s.d[0] + 0.2).abs() < 1e-7, "{:?}", s.d);
     assert!(s.slacks[0] < 1e-7);
     assert!((s.multipliers[0] - 1.2).abs() < 1e-5, "{:?}", s.multipliers);
@@ -87,10 +119,15 @@ fn elastic_qp_infeasible_linearisation_still_steps() {
         lower: [-0.5; 3],
         upper: [0.5; 3],
     };
-    let QpOutcome::Solved(s) = qp.solve() else { panic!() };
+    let QpOutcome::Solved(s) = qp.solve() else {
+        panic!()
+    };
     assert!((s.d[0] + 0.5).abs() < 1e-6, "{:?}", s.d);
     assert!((s.slacks[0] - 1.5).abs() < 1e-6);
-    assert!((s.multipliers[0] - 10.0).abs() < 1e-4, "λ = ρ on an elastic row");
+    assert!(
+        (s.multipliers[0] - 10.0).abs() < 1e-4,
+        "λ = ρ on an elastic row"
+    );
     assert!(s.box_multipliers[0] < 0.0, "lower box active");
 }
 

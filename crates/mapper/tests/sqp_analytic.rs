@@ -43,7 +43,12 @@ impl Problem for Fun {
 }
 
 fn boxb(lower: [f64; 3], upper: [f64; 3]) -> Bounds {
-    Bounds { lower, upper, periodic: [false; 3], scale: [1.0; 3] }
+    Bounds {
+        lower,
+        upper,
+        periodic: [false; 3],
+        scale: [1.0; 3],
+    }
 }
 
 fn close(a: &[f64; 3], b: &[f64; 3], tol: f64) -> bool {
@@ -90,11 +95,23 @@ fn hock_schittkowski_35_active_linear_constraint() {
     // HS35: x* = (4/3, 7/9, 4/9), f* = 1/9, constraint active.
     for grad in [None, Some(hs35_grad as fn(&_, &mut _, &mut _))] {
         for fd in [FiniteDifference::Forward, FiniteDifference::Central] {
-            let mut p = Fun { m: 1, bounds: boxb([0.0; 3], [10.0; 3]), f: hs35, grad };
-            let s = SqpSettings { finite_difference: fd, ..SqpSettings::default() };
+            let mut p = Fun {
+                m: 1,
+                bounds: boxb([0.0; 3], [10.0; 3]),
+                f: hs35,
+                grad,
+            };
+            let s = SqpSettings {
+                finite_difference: fd,
+                ..SqpSettings::default()
+            };
             let r = sqp::solve(&mut p, &[0.5; 3], &s).unwrap();
             assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
-            assert!(close(&r.x, &[4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0], 1e-5), "{:?}", r.x);
+            assert!(
+                close(&r.x, &[4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0], 1e-5),
+                "{:?}",
+                r.x
+            );
             assert!((r.cost - 1.0 / 9.0).abs() < 1e-8);
             assert!(r.max_constraint <= 1e-6);
         }
@@ -149,7 +166,12 @@ fn rosenbrock_on_a_disk_matches_boundary_search() {
     }
     let t = 0.5 * (a + b);
     let truth = [r0 * t.cos(), r0 * t.sin(), 0.0];
-    let mut p = Fun { m: 2, bounds: boxb([-2.0; 3], [2.0; 3]), f: rosen_disk, grad: None };
+    let mut p = Fun {
+        m: 2,
+        bounds: boxb([-2.0; 3], [2.0; 3]),
+        f: rosen_disk,
+        grad: None,
+    };
     let r = sqp::solve(&mut p, &[-1.0, 1.0, 1.0], &SqpSettings::default()).unwrap();
     assert_eq!(r.status, SqpStatus::Converged, "{r:?}");
     assert!(close(&r.x, &truth, 1e-5), "{:?} vs {truth:?}", r.x);
@@ -172,7 +194,10 @@ fn infeasible_problem_is_reported_infeasible() {
     let r = sqp::solve(&mut p, &[0.5, 0.5, 0.9], &SqpSettings::default()).unwrap();
     assert_eq!(r.status, SqpStatus::Infeasible, "{r:?}");
     // The least-violation point: both rows violated by 0.1 at x₂ = 0.4 (ℓ1 minimiser on [0.3, 0.5]).
-    assert!(r.max_constraint >= 0.1 - 1e-9 && r.max_constraint < 0.2 + 1e-9, "{r:?}");
+    assert!(
+        r.max_constraint >= 0.1 - 1e-9 && r.max_constraint < 0.2 + 1e-9,
+        "{r:?}"
+    );
 }
 
 #[test]
@@ -230,12 +255,23 @@ fn periodic_x1_active_periodic_constraint() {
 
 #[test]
 fn limits_are_honest() {
-    let mk = || Fun { m: 2, bounds: boxb([-2.0; 3], [2.0; 3]), f: rosen_disk, grad: None };
-    let s = SqpSettings { max_iterations: 2, ..SqpSettings::default() };
+    let mk = || Fun {
+        m: 2,
+        bounds: boxb([-2.0; 3], [2.0; 3]),
+        f: rosen_disk,
+        grad: None,
+    };
+    let s = SqpSettings {
+        max_iterations: 2,
+        ..SqpSettings::default()
+    };
     let r = sqp::solve(&mut mk(), &[-1.0, 1.0, 1.0], &s).unwrap();
     assert_eq!(r.status, SqpStatus::IterationLimit);
     assert_eq!(r.iterations, 2);
-    let s = SqpSettings { max_evaluations: 10, ..SqpSettings::default() };
+    let s = SqpSettings {
+        max_evaluations: 10,
+        ..SqpSettings::default()
+    };
     let r = sqp::solve(&mut mk(), &[-1.0, 1.0, 1.0], &s).unwrap();
     assert_eq!(r.status, SqpStatus::EvaluationLimit);
     assert!(r.evaluations <= 10);
@@ -243,8 +279,16 @@ fn limits_are_honest() {
 
 #[test]
 fn bad_settings_and_initial_failure_are_errors() {
-    let mut p = Fun { m: 1, bounds: boxb([0.0; 3], [1.0; 3]), f: hs35, grad: None };
-    let s = SqpSettings { max_qp_rows: 0, ..SqpSettings::default() };
+    let mut p = Fun {
+        m: 1,
+        bounds: boxb([0.0; 3], [1.0; 3]),
+        f: hs35,
+        grad: None,
+    };
+    let s = SqpSettings {
+        max_qp_rows: 0,
+        ..SqpSettings::default()
+    };
     assert!(sqp::solve(&mut p, &[0.5; 3], &s).is_err());
     let mut p = Fun {
         m: 1,
@@ -291,5 +335,9 @@ fn multistart_is_deterministic_across_thread_counts() {
         assert_eq!(a.cost.to_bits(), b.cost.to_bits());
     }
     // The global optimum is 5π/3 (sin < 0 side).
-    assert!((r1[b1].x[0] - 5.0 * std::f64::consts::FRAC_PI_3).abs() < 1e-5, "{:?}", r1[b1]);
+    assert!(
+        (r1[b1].x[0] - 5.0 * std::f64::consts::FRAC_PI_3).abs() < 1e-5,
+        "{:?}",
+        r1[b1]
+    );
 }

@@ -1,0 +1,704 @@
+//! The nonlinear constraints of thesis eq. 2.24 (z1–z23) plus the ceiling, per sample, with
+//! the margins of Table 2.7 taken from [`Facility::margins`]. Every value is ≤ 0 when
+//! feasible and is a continuous function of the robot state (hence of x).
+//!
+//! # Rows of one sample, in order
+//!
+//! | family | eq. 2.24 | rows (points / capsules) | value |
+//! |---|---|---|---|
+//! | `JointUpper{r}` | z1, z3 | 6 | `θ − θ⁺ + δ_θ` (rad) |
+//! | `JointLower{r}` | z2, z4 | 6 | `−θ + θ⁻ + δ_θ` |
+//! | `Speed{r}` | z5, z6 | 6 | `|θ̇| − θ̇_max + δ_θ̇` (rad/s) |
+//! | `Reach{r}` | z7, z8 | 1 | `reach_margin + δ_distance` (m) |
+//! | `FloorEe{r}` | z9, z10 | 1 | `δ_distance − (z_EE − floor_z − ρ_EE)` |
+//! | `FloorJ5{r}` | z11, z12 | 1 | `δ_distance − (z_J5 − floor_z − ρ_J5)` |
+//! | `RobotRobot` | z13 | 49 / 64 | `δ_robot − d` (joint-point or capsule distance) |
+//! | `Phase` | z14 | 7 | `δ_phase − (φ_i − asin(ρ_i/‖p_i − t‖))` (rad) |
+//! | `Lamp` | z15 | 7 / 32 | `δ_distance − d` |
+//! | `Walls{r}` | z16–19, z20–23 | 28 (wall-major) | `δ_distance − (n·(p − p_wall) − ρ_p)` |
+//! | `Ceiling{r}` | — | 7 | `δ_ceiling − (ceiling_z − z_p − ρ_p)` |
+//!
+//! r = 0 is GP12₁, 1 is GP12₂; rows of robot 0 come first in each pair of families. Points
+//! `p` are the seven joint points J1..J6, EE of [`crate::eval::RobotSample::points`]; the
+//! target centre `t` is GP12₂'s EE point. The joint-point model has 175 rows (the thesis'
+//! 161 plus 14 ceiling rows), the capsule model 215.
+//!
+//! # Collision models
+//!
+//! - [`CollisionModel::JointPoints`] (the thesis): point–point distances, point–plane
+//!   distances, all radii ρ = 0.
+//! - [`CollisionModel::Capsules`] (default): each robot is 8 capsules — the base column (base
+//!   origin → J1, `base_radius_m`), the six links between consecutive joint points
+//!   (`link_radii_m`) and the payload as a ball at the EE point (GP12₁: the camera body,
+//!   radius = the distance from the optical centre to the far corner of its box; GP12₂: the
+//!   mock-up, radius = its largest semi-axis, both conservative). Robot–robot is all 8 × 8
+//!   capsule pairs; the lamp is its body (capsule along the beam axis) and its stand (vertical
+//!   capsule from the floor to the aperture centre), checked against all 8 capsules of both
+//!   robots (the thesis checks GP12₁ only). Plane distances of a capsule are attained at an
+//!   end, so the plane rows stay per point with ρ_p the largest radius of the capsules meeting
+//!   at p; the phase rows subtract the angular radius of the capsules at each point. The same
+//!   margins δ apply to surface distances, which is conservative with respect to the thesis.
+
+use std::fmt;
+
+use gp12_kin::{fk, ik, Gp12, IkRequest, Joints};
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::collision::{self, Capsule};
+use crate::eval::{LegEval, SampleEval};
+use crate::facility::{Facility, Plane};
+
+/// How distances between the robots, the lamp and the room are modelled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CollisionModel {
+    /// Link capsules, payload balls, lamp body and stand capsules (default).
+    #[default]
+    Capsules,
+    /// The thesis' joint points (7 per robot), point–point and point–plane distances.
+    JointPoints,
+}
+
+/// A constraint family (eq. 2.24 numbering in the docs). `robot` is 0 (GP12₁) or 1 (GP12₂).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Family {
+    /// z1 / z3: upper joint limits.
+    JointUpper {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z2 / z4: lower joint limits.
+    JointLower {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z5 / z6: joint speed limits.
+    Speed {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z7 / z8: reach margin.
+    Reach {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z9 / z10: EE above the floor.
+    FloorEe {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z11 / z12: J5 above the floor.
+    FloorJ5 {
+        /// Robot index.
+        robot: usize,
+    },
+    /// z13: robot–robot distances.
+    RobotRobot,
+    /// z14: GP12₁ out of the lamp beam seen from the target (no-shadow phase condition).
+    Phase,
+    /// z15: lamp collision.
+    Lamp,
+    /// z16–z19 / z20–z23: walls.
+    Walls {
+        /// Robot index.
+        robot: usize,
+    },
+    /// Ceiling clearance (not in the thesis).
+    Ceiling {
+        /// Robot index.
+        robot: usize,
+    },
+}
+
+impl Family {
+    /// Short label with the eq. 2.24 number, e.g. `"z13 robot-robot"`.
+    pub fn label(&self) -> String {
+        let r = |robot: &usize| robot + 1;
+        match self {
+            Family::JointUpper { robot } => {
+                format!("z{} joint upper GP12_{}", 1 + 2 * robot, r(robot))
+            }
+            Family::JointLower { robot } => {
+                format!("z{} joint lower GP12_{}", 2 + 2 * robot, r(robot))
+            }
+            Family::Speed { robot } => format!("z{} speed GP12_{}", 5 + robot, r(robot)),
+            Family::Reach { robot } => format!("z{} reach GP12_{}", 7 + robot, r(robot)),
+            Family::FloorEe { robot } => format!("z{} floor EE GP12_{}", 9 + robot, r(robot)),
+            Family::FloorJ5 { robot } => format!("z{} floor J5 GP12_{}", 11 + robot, r(robot)),
+            Family::RobotRobot => "z13 robot-robot".to_owned(),
+            Family::Phase => "z14 lamp phase".to_owned(),
+            Family::Lamp => "z15 lamp collision".to_owned(),
+            Family::Walls { robot } => {
+                format!(
+                    "z{}-z{} walls GP12_{}",
+                    16 + 4 * robot,
+                    19 + 4 * robot,
+                    r(robot)
+                )
+            }
+            Family::Ceiling { robot } => format!("ceiling GP12_{}", r(robot)),
+        }
+    }
+}
+
+impl fmt::Display for Family {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
+/// Shapes of one robot in the capsule model, in order.
+pub const SHAPE_NAMES: [&str; 8] = ["base", "S-L", "L-U", "U-R", "R-B", "B-T", "T-EE", "payload"];
+/// Joint points, in order.
+pub const POINT_NAMES: [&str; 7] = ["J1", "J2", "J3", "J4", "J5", "J6", "EE"];
+const JOINTS: [&str; 6] = ["S", "L", "U", "R", "B", "T"];
+const WALLS: [&str; 4] = ["west", "east", "south", "north"];
+
+fn families(model: CollisionModel) -> Vec<(Family, usize)> {
+    let (rr, lamp) = match model {
+        CollisionModel::JointPoints => (49, 7),
+        CollisionModel::Capsules => (64, 32),
+    };
+    let mut v = Vec::new();
+    for robot in 0..2 {
+        v.push((Family::JointUpper { robot }, 6));
+        v.push((Family::JointLower { robot }, 6));
+    }
+    for robot in 0..2 {
+        v.push((Family::Speed { robot }, 6));
+    }
+    for robot in 0..2 {
+        v.push((Family::Reach { robot }, 1));
+    }
+    for robot in 0..2 {
+        v.push((Family::FloorEe { robot }, 1));
+    }
+    for robot in 0..2 {
+        v.push((Family::FloorJ5 { robot }, 1));
+    }
+    v.push((Family::RobotRobot, rr));
+    v.push((Family::Phase, 7));
+    v.push((Family::Lamp, lamp));
+    for robot in 0..2 {
+        v.push((Family::Walls { robot }, 28));
+    }
+    for robot in 0..2 {
+        v.push((Family::Ceiling { robot }, 7));
+    }
+    v
+}
+
+/// Number of rows per sample for a model (175 joint points, 215 capsules).
+pub fn rows_per_sample(model: CollisionModel) -> usize {
+    families(model).iter().map(|f| f.1).sum()
+}
+
+/// The family and the index within it of per-sample row `row`.
+pub fn family_of(model: CollisionModel, row: usize) -> Option<(Family, usize)> {
+    let mut start = 0;
+    for (f, n) in families(model) {
+        if row < start + n {
+            return Some((f, row - start));
+        }
+        start += n;
+    }
+    None
+}
+
+/// Names of the per-sample rows, in row order (e.g. `"z13 robot-robot GP12_1 U-R / GP12_2
+/// payload"`).
+pub fn constraint_names(model: CollisionModel) -> Vec<String> {
+    let mut names = Vec::with_capacity(rows_per_sample(model));
+    for (f, n) in families(model) {
+        let l = f.label();
+        for k in 0..n {
+            let detail = match f {
+                Family::JointUpper { .. } | Family::JointLower { .. } | Family::Speed { .. } => {
+                    JOINTS[k].to_owned()
+                }
+                Family::Reach { .. } => "wrist centre".to_owned(),
+                Family::FloorEe { .. } => "EE".to_owned(),
+                Family::FloorJ5 { .. } => "J5".to_owned(),
+                Family::RobotRobot => match model {
+                    CollisionModel::JointPoints => {
+                        format!(
+                            "GP12_1 {} / GP12_2 {}",
+                            POINT_NAMES[k / 7],
+                            POINT_NAMES[k % 7]
+                        )
+                    }
+                    CollisionModel::Capsules => {
+                        format!(
+                            "GP12_1 {} / GP12_2 {}",
+                            SHAPE_NAMES[k / 8],
+                            SHAPE_NAMES[k % 8]
+                        )
+                    }
+                },
+                Family::Phase => format!("GP12_1 {}", POINT_NAMES[k]),
+                Family::Lamp => match model {
+                    CollisionModel::JointPoints => format!("GP12_1 {}", POINT_NAMES[k]),
+                    CollisionModel::Capsules => format!(
+                        "GP12_{} {} / lamp {}",
+                        k / 16 + 1,
+                        SHAPE_NAMES[(k % 16) / 2],
+                        if k % 2 == 0 { "body" } else { "stand" }
+                    ),
+                },
+                Family::Walls { .. } => format!("{} wall {}", WALLS[k / 7], POINT_NAMES[k % 7]),
+                Family::Ceiling { .. } => POINT_NAMES[k].to_owned(),
+            };
+            names.push(format!("{l} {detail}"));
+        }
+    }
+    names
+}
+
+/// One robot's state as the constraints see it.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotState<'a> {
+    /// Joint positions, rad.
+    pub q: &'a Joints,
+    /// Joint rates, rad/s.
+    pub qdot: &'a Joints,
+    /// Signed reach margin, m.
+    pub reach_margin: f64,
+    /// J1..J6, EE in {G}.
+    pub points: &'a [Point3<f64>; 7],
+}
+
+/// Constraint set-up errors.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ConstraintError {
+    /// A facility value the constraints need is invalid (non-finite or negative radius...).
+    #[error("invalid facility for the constraints: {0}")]
+    Facility(&'static str),
+    /// parry does not answer the capsule queries (should not happen).
+    #[error("parry cannot answer capsule contact queries")]
+    Unsupported,
+    /// The kinematics failed on the state checked.
+    #[error("kinematics failed: {0}")]
+    Kinematics(gp12_kin::KinError),
+    /// The output slice has the wrong length.
+    #[error("constraint output has length {got}, expected {expected}")]
+    Length {
+        /// Given length.
+        got: usize,
+        /// Expected length.
+        expected: usize,
+    },
+}
+
+/// How capsule distances are computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Backend {
+    Analytic,
+    Parry,
+}
+
+/// The per-sample constraint evaluator, set up once per facility, robot pair and model.
+#[derive(Clone, Debug)]
+pub struct Constraints {
+    model: CollisionModel,
+    rows: usize,
+    lower: [Joints; 2],
+    upper: [Joints; 2],
+    speed: [Joints; 2],
+    base: [Point3<f64>; 2],
+    /// Capsule radii per robot: base, 6 links, payload.
+    radii: [[f64; 8]; 2],
+    /// Effective radius at each joint point (capsule model; 0 for joint points).
+    point_radii: [[f64; 7]; 2],
+    walls: [Plane; 4],
+    floor: Plane,
+    ceiling: Plane,
+    lamp: Point3<f64>,
+    lamp_body: Capsule,
+    lamp_stand: Capsule,
+    d_theta: f64,
+    d_theta_dot: f64,
+    d_distance: f64,
+    d_robot: f64,
+    d_phase: f64,
+    d_ceiling: f64,
+}
+
+impl Constraints {
+    /// Sets up the constraints for `robots` (their limits, base poses) in `facility` (margins,
+    /// room, lamp, link radii, payload sizes).
+    ///
+    /// # Errors
+    /// Non-finite or negative sizes, or parry refusing capsule queries.
+    pub fn new(
+        facility: &Facility,
+        robots: &[Gp12; 2],
+        model: CollisionModel,
+    ) -> Result<Constraints, ConstraintError> {
+        if !collision::parry_supports_capsules() {
+            return Err(ConstraintError::Unsupported);
+        }
+        let cam = facility.camera.body_size_m;
+        let cam_r = (cam[0] * cam[0] + 0.25 * cam[1] * cam[1] + 0.25 * cam[2] * cam[2]).sqrt();
+        let semi = facility.mockup.semi_axes();
+        let mock_r = semi.x.abs().max(semi.y.abs()).max(semi.z.abs());
+        let mut radii = [[0.0; 8]; 2];
+        for (i, r) in radii.iter_mut().enumerate() {
+            let m = &facility.robots[i];
+            r[0] = m.base_radius_m;
+            r[1..7].copy_from_slice(&m.link_radii_m);
+            r[7] = if i == 0 { cam_r } else { mock_r };
+        }
+        if radii
+            .iter()
+            .flatten()
+            .any(|r| !(r.is_finite() && *r >= 0.0))
+        {
+            return Err(ConstraintError::Facility("capsule radius"));
+        }
+        let mut point_radii = [[0.0; 7]; 2];
+        if model == CollisionModel::Capsules {
+            for i in 0..2 {
+                let r = &radii[i];
+                for k in 0..7 {
+                    // Point k joins capsule k (ending at it) and k+1 (starting at it).
+                    point_radii[i][k] = r[k].max(r[k + 1]);
+                }
+            }
+        }
+        let [floor, ceiling] = facility.room.floor_ceiling();
+        let lamp = facility.lamp.position();
+        let (b0, b1) = facility.lamp.body_segment();
+        let lamp_body = Capsule::new(b0, b1, facility.lamp.body_radius_m);
+        let foot = Point3::new(lamp.x, lamp.y, facility.room.floor_z);
+        let lamp_stand = Capsule::new(foot, lamp, facility.lamp.stand_radius_m);
+        let mg = &facility.margins;
+        let vals = [
+            mg.theta_deg,
+            mg.theta_dot_rad_s,
+            mg.distance_m,
+            mg.robot_m,
+            mg.phase_deg,
+            mg.ceiling_m,
+            lamp_body.radius,
+            lamp_stand.radius,
+        ];
+        if vals.iter().any(|v| !v.is_finite())
+            || !(lamp_body.radius >= 0.0 && lamp_stand.radius >= 0.0)
+        {
+            return Err(ConstraintError::Facility("margins or lamp"));
+        }
+        Ok(Constraints {
+            model,
+            rows: rows_per_sample(model),
+            lower: [robots[0].limits.lower, robots[1].limits.lower],
+            upper: [robots[0].limits.upper, robots[1].limits.upper],
+            speed: [robots[0].limits.speed, robots[1].limits.speed],
+            base: [
+                Point3::from(robots[0].t_g_b.translation.vector),
+                Point3::from(robots[1].t_g_b.translation.vector),
+            ],
+            radii,
+            point_radii,
+            walls: facility.room.walls(),
+            floor,
+            ceiling,
+            lamp,
+            lamp_body,
+            lamp_stand,
+            d_theta: mg.theta_deg.to_radians(),
+            d_theta_dot: mg.theta_dot_rad_s,
+            d_distance: mg.distance_m,
+            d_robot: mg.robot_m,
+            d_phase: mg.phase_deg.to_radians(),
+            d_ceiling: mg.ceiling_m,
+        })
+    }
+
+    /// The collision model.
+    pub fn model(&self) -> CollisionModel {
+        self.model
+    }
+
+    /// Rows per sample.
+    pub fn rows_per_sample(&self) -> usize {
+        self.rows
+    }
+
+    /// The 8 capsules of robot `i` (capsule model) from its joint points.
+    pub fn capsules(&self, i: usize, points: &[Point3<f64>; 7]) -> [Capsule; 8] {
+        let r = &self.radii[i];
+        let mut c = [Capsule::ball(points[6], r[7]); 8];
+        c[0] = Capsule::new(self.base[i], points[0], r[0]);
+        for k in 0..6 {
+            c[k + 1] = Capsule::new(points[k], points[k + 1], r[k + 1]);
+        }
+        c
+    }
+
+    /// Values of one sample's rows into `out` (length [`Constraints::rows_per_sample`]).
+    ///
+    /// # Errors
+    /// Wrong output length.
+    pub fn sample_values(
+        &self,
+        robots: [RobotState<'_>; 2],
+        out: &mut [f64],
+    ) -> Result<(), ConstraintError> {
+        self.values(robots, out, Backend::Analytic)
+    }
+
+    /// Values of every sample of `eval` into `out` (sample-major, `samples × rows`).
+    ///
+    /// # Errors
+    /// Wrong output length.
+    pub fn leg_values(&self, eval: &LegEval, out: &mut [f64]) -> Result<(), ConstraintError> {
+        let n = self.rows;
+        if out.len() != n * eval.samples.len() {
+            return Err(ConstraintError::Length {
+                got: out.len(),
+                expected: n * eval.samples.len(),
+            });
+        }
+        for (s, o) in eval.samples.iter().zip(out.chunks_exact_mut(n)) {
+            self.values(state_of(s), o, Backend::Analytic)?;
+        }
+        Ok(())
+    }
+
+    fn values(
+        &self,
+        st: [RobotState<'_>; 2],
+        out: &mut [f64],
+        backend: Backend,
+    ) -> Result<(), ConstraintError> {
+        if out.len() != self.rows {
+            return Err(ConstraintError::Length {
+                got: out.len(),
+                expected: self.rows,
+            });
+        }
+        let sd = |a: &Capsule, b: &Capsule| match backend {
+            Backend::Analytic => collision::signed_distance(a, b),
+            // Prediction far beyond any room size: always answered.
+            Backend::Parry => collision::signed_distance_parry(a, b, 1e3)
+                .unwrap_or_else(|| collision::signed_distance(a, b)),
+        };
+        let mut k = 0;
+        let mut push = |v: f64| {
+            out[k] = v;
+            k += 1;
+        };
+        for (i, s) in st.iter().enumerate() {
+            for j in 0..6 {
+                push(s.q[j] - self.upper[i][j] + self.d_theta);
+            }
+            for j in 0..6 {
+                push(-s.q[j] + self.lower[i][j] + self.d_theta);
+            }
+        }
+        for (i, s) in st.iter().enumerate() {
+            for j in 0..6 {
+                push(s.qdot[j].abs() - self.speed[i][j] + self.d_theta_dot);
+            }
+        }
+        for s in &st {
+            push(s.reach_margin + self.d_distance);
+        }
+        for (i, s) in st.iter().enumerate() {
+            push(self.d_distance - (self.floor.distance(&s.points[6]) - self.point_radii[i][6]));
+        }
+        for (i, s) in st.iter().enumerate() {
+            push(self.d_distance - (self.floor.distance(&s.points[4]) - self.point_radii[i][4]));
+        }
+        let caps = match self.model {
+            CollisionModel::Capsules => Some([
+                self.capsules(0, st[0].points),
+                self.capsules(1, st[1].points),
+            ]),
+            CollisionModel::JointPoints => None,
+        };
+        // z13
+        match &caps {
+            None => {
+                for a in st[0].points {
+                    for b in st[1].points {
+                        push(self.d_robot - (a - b).norm());
+                    }
+                }
+            }
+            Some([c0, c1]) => {
+                for a in c0 {
+                    for b in c1 {
+                        push(self.d_robot - sd(a, b));
+                    }
+                }
+            }
+        }
+        // z14: angle at the target between the lamp and each GP12₁ point.
+        let t = st[1].points[6];
+        let to_lamp: Vector3<f64> = self.lamp - t;
+        for (k2, p) in st[0].points.iter().enumerate() {
+            let b = p - t;
+            let phi = to_lamp.cross(&b).norm().atan2(to_lamp.dot(&b));
+            let nb = b.norm();
+            let ang = if self.point_radii[0][k2] > 0.0 {
+                if nb > self.point_radii[0][k2] {
+                    (self.point_radii[0][k2] / nb).asin()
+                } else {
+                    core::f64::consts::FRAC_PI_2
+                }
+            } else {
+                0.0
+            };
+            push(self.d_phase - (phi - ang));
+        }
+        // z15
+        match &caps {
+            None => {
+                for p in st[0].points {
+                    push(self.d_distance - (p - self.lamp).norm());
+                }
+            }
+            Some(cs) => {
+                for c in cs {
+                    for s in c {
+                        push(self.d_distance - sd(s, &self.lamp_body));
+                        push(self.d_distance - sd(s, &self.lamp_stand));
+                    }
+                }
+            }
+        }
+        // z16–z23
+        for (i, s) in st.iter().enumerate() {
+            for w in &self.walls {
+                for (k2, p) in s.points.iter().enumerate() {
+                    push(self.d_distance - (w.distance(p) - self.point_radii[i][k2]));
+                }
+            }
+        }
+        for (i, s) in st.iter().enumerate() {
+            for (k2, p) in s.points.iter().enumerate() {
+                push(self.d_ceiling - (self.ceiling.distance(p) - self.point_radii[i][k2]));
+            }
+        }
+        debug_assert_eq!(k, self.rows);
+        Ok(())
+    }
+}
+
+/// The constraint view of an evaluated sample.
+pub fn state_of(s: &SampleEval) -> [RobotState<'_>; 2] {
+    let r = |i: usize| RobotState {
+        q: &s.robots[i].q,
+        qdot: &s.robots[i].qdot,
+        reach_margin: s.robots[i].reach_margin,
+        points: &s.robots[i].points,
+    };
+    [r(0), r(1)]
+}
+
+/// One violated constraint.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// Its family.
+    pub family: Family,
+    /// Index within the family.
+    pub index: usize,
+    /// Per-sample row number.
+    pub row: usize,
+    /// The value (> 0), in the family's unit (rad, rad/s, m).
+    pub value: f64,
+}
+
+/// Checks an arbitrary state of both robots (joint positions `q`, rates `qdot`) in the
+/// facility, without any screening: FK gives the joint points, the IK of the FK pose gives the
+/// reach margin, and capsule distances come from parry's `contact` query (not the
+/// optimiser's closed form). Pushes every row with value > 0 to `out` (cleared first).
+///
+/// `robots` are the leg's kinematic models (limits, base poses and tools, e.g.
+/// [`Facility::robot`] with the leg's hemisphere).
+///
+/// # Errors
+/// Set-up errors of [`Constraints::new`] and kinematic errors (non-finite input).
+pub fn check_state(
+    facility: &Facility,
+    robots: &[Gp12; 2],
+    q: [&Joints; 2],
+    qdot: [&Joints; 2],
+    model: CollisionModel,
+    out: &mut Vec<Violation>,
+) -> Result<(), ConstraintError> {
+    let c = Constraints::new(facility, robots, model)?;
+    c.check(robots, q, qdot, out)
+}
+
+impl Constraints {
+    /// [`check_state`] with this set-up (reuse it over many states).
+    ///
+    /// # Errors
+    /// Kinematic errors (non-finite input).
+    pub fn check(
+        &self,
+        robots: &[Gp12; 2],
+        q: [&Joints; 2],
+        qdot: [&Joints; 2],
+        out: &mut Vec<Violation>,
+    ) -> Result<(), ConstraintError> {
+        out.clear();
+        let mut pts = [[Point3::origin(); 7]; 2];
+        let mut reach = [0.0; 2];
+        for i in 0..2 {
+            let f = fk(&robots[i], q[i]).map_err(ConstraintError::Kinematics)?;
+            pts[i] = f.points;
+            let sol = ik(
+                &robots[i],
+                &f.t_g_ee,
+                &IkRequest::Nearest { previous: *q[i] },
+            )
+            .map_err(ConstraintError::Kinematics)?;
+            reach[i] = sol.reach_margin;
+        }
+        let st = [
+            RobotState {
+                q: q[0],
+                qdot: qdot[0],
+                reach_margin: reach[0],
+                points: &pts[0],
+            },
+            RobotState {
+                q: q[1],
+                qdot: qdot[1],
+                reach_margin: reach[1],
+                points: &pts[1],
+            },
+        ];
+        let mut vals = vec![0.0; self.rows];
+        self.values(st, &mut vals, Backend::Parry)?;
+        for (row, &v) in vals.iter().enumerate() {
+            if v > 0.0 || v.is_nan() {
+                if let Some((family, index)) = family_of(self.model, row) {
+                    out.push(Violation {
+                        family,
+                        index,
+                        row,
+                        value: v,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Values of one state with parry distances (the check path), for tests and reports.
+    ///
+    /// # Errors
+    /// Wrong output length.
+    pub fn sample_values_parry(
+        &self,
+        robots: [RobotState<'_>; 2],
+        out: &mut [f64],
+    ) -> Result<(), ConstraintError> {
+        self.values(robots, out, Backend::Parry)
+    }
+}

@@ -1,0 +1,636 @@
+//! Solving the legs (thesis sec. 2.3.3, "Complete optimization and optimization slicer",
+//! "Downsampling"): per leg, downsample, run the SQP (optionally multistart), evaluate the
+//! solution on every original sample, re-solve at full resolution when that violates
+//! anything, and split legs that do not converge. Legs run in parallel with rayon.
+//!
+//! # Determinism
+//!
+//! Every leg (and every multistart run) is solved independently; outcomes are collected in leg
+//! order; no floating-point reduction depends on scheduling. Results are bit-identical for any
+//! number of threads (only the `solve_time` fields differ).
+//!
+//! # Downsampling
+//!
+//! With `n` samples and a target of `m` (≥ 2), the kept indices are `0, s, 2s, …` with stride
+//! `s = ⌊(n − 1)/(m − 1)⌋`, plus the last sample: at least `m` samples, the boundaries kept, no
+//! interpolation (211 → 54, 106 → 54, 328 → 56 as in the thesis' Table 3.1).
+//!
+//! # Slicer
+//!
+//! A (sub-)leg whose final status is not `Converged` is split at its middle sample into two
+//! halves that each extend `split_overlap` samples across the cut, at most `max_split_depth`
+//! times. Pieces that still fail at the maximum depth are returned with their status: nothing
+//! is dropped.
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::constraints::{family_of, CollisionModel, ConstraintError, Constraints, Family};
+use crate::core::{MapError, MapperCore};
+use crate::cost::{leg_cost, CostSettings};
+use crate::eval::{LegEval, X};
+use crate::facility::Facility;
+use crate::leg::Leg;
+use crate::sqp::{
+    self, Bounds, EvalError, Problem, SettingsError, SqpReport, SqpSettings, SqpStatus,
+};
+
+/// Multistart over x₁ (and x₃).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Multistart {
+    /// Number of x₁ starts: the initial guess x₁⁰ and `x1_starts − 1` more at
+    /// `x₁⁰ + 2πk/x1_starts`. 1 = initial guess only (default).
+    pub x1_starts: usize,
+    /// x₃ starting values (default `[0.5]`, the thesis' x₃⁰).
+    pub x3_starts: Vec<f64>,
+}
+
+impl Default for Multistart {
+    fn default() -> Self {
+        Multistart {
+            x1_starts: 1,
+            x3_starts: vec![0.5],
+        }
+    }
+}
+
+/// Settings of [`solve`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolveSettings {
+    /// SQP settings.
+    pub sqp: SqpSettings,
+    /// Cost definition.
+    pub cost: CostSettings,
+    /// Collision model of the constraints.
+    pub collision: CollisionModel,
+    /// Downsampling target (≥ 2 samples); `None` solves at full resolution. Default
+    /// `Some(50)` (the thesis' educated guess).
+    pub downsample: Option<usize>,
+    /// Samples each half extends across the cut when a leg is split. Default 2.
+    pub split_overlap: usize,
+    /// Maximum split depth. Default 3.
+    pub max_split_depth: usize,
+    /// Multistart.
+    pub multistart: Multistart,
+    /// Worker threads; `None` = rayon's current pool.
+    pub threads: Option<usize>,
+}
+
+impl Default for SolveSettings {
+    fn default() -> Self {
+        SolveSettings {
+            sqp: SqpSettings::default(),
+            cost: CostSettings::default(),
+            collision: CollisionModel::default(),
+            downsample: Some(50),
+            split_overlap: 2,
+            max_split_depth: 3,
+            multistart: Multistart::default(),
+            threads: None,
+        }
+    }
+}
+
+/// Invalid [`SolveSettings`].
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum SolveSettingsError {
+    /// In the SQP settings.
+    #[error(transparent)]
+    Sqp(#[from] SettingsError),
+    /// Elsewhere.
+    #[error("invalid solve setting `{0}`")]
+    Field(&'static str),
+}
+
+impl SolveSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), SolveSettingsError> {
+        self.sqp.validate()?;
+        if matches!(self.downsample, Some(m) if m < 2) {
+            return Err(SolveSettingsError::Field("downsample"));
+        }
+        if self.multistart.x1_starts == 0 || self.multistart.x3_starts.is_empty() {
+            return Err(SolveSettingsError::Field("multistart"));
+        }
+        if self.multistart.x3_starts.iter().any(|v| !v.is_finite()) {
+            return Err(SolveSettingsError::Field("multistart.x3_starts"));
+        }
+        if matches!(self.threads, Some(0)) {
+            return Err(SolveSettingsError::Field("threads"));
+        }
+        if let crate::cost::CostAggregation::LogSumExp { temperature } = self.cost.aggregation {
+            if !(temperature > 0.0 && temperature.is_finite()) {
+                return Err(SolveSettingsError::Field("cost.aggregation.temperature"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Final status of a (sub-)leg.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum LegStatus {
+    /// The SQP converged (KKT and feasibility, see [`crate::sqp`]) and x is feasible on every
+    /// original sample.
+    Converged,
+    /// Iteration limit of the SQP.
+    IterationLimit,
+    /// Evaluation limit of the SQP.
+    EvaluationLimit,
+    /// Locally infeasible (see [`crate::sqp::SqpStatus::Infeasible`]).
+    Infeasible,
+    /// The SQP stalled at a feasible point without meeting the KKT test.
+    Stalled,
+    /// The leg could not be solved at all (mapper core or set-up error).
+    Failed(String),
+}
+
+impl LegStatus {
+    fn from_sqp(s: SqpStatus) -> LegStatus {
+        match s {
+            SqpStatus::Converged => LegStatus::Converged,
+            SqpStatus::IterationLimit => LegStatus::IterationLimit,
+            SqpStatus::EvaluationLimit => LegStatus::EvaluationLimit,
+            SqpStatus::Infeasible => LegStatus::Infeasible,
+            SqpStatus::Stalled(_) => LegStatus::Stalled,
+        }
+    }
+}
+
+/// The most violated (or least slack) constraint of an outcome.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct WorstConstraint {
+    /// Index of the sample in the (sub-)leg.
+    pub sample: usize,
+    /// Per-sample row.
+    pub row: usize,
+    /// Its family.
+    pub family: Family,
+    /// Index within the family.
+    pub index: usize,
+    /// Value (≤ 0 feasible).
+    pub value: f64,
+}
+
+/// The result for one (sub-)leg.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegOutcome {
+    /// The (sub-)leg solved (`leg.id` is the mission leg's id for every piece).
+    pub leg: Leg,
+    /// Unique piece label: `"3"` for leg 3, `"3.0"`/`"3.1"` for its halves, `"3.1.0"`, …
+    pub label: String,
+    /// The mission leg this piece was split from (`None` when not split).
+    pub parent: Option<usize>,
+    /// Split depth (0 = the whole leg).
+    pub depth: usize,
+    /// Solution.
+    pub x: X,
+    /// Cost at x on every sample.
+    pub cost: f64,
+    /// Largest constraint value at x on every sample (≤ 0 feasible).
+    pub max_constraint: f64,
+    /// Where it is attained (`None` when the leg could not be evaluated).
+    pub worst: Option<WorstConstraint>,
+    /// Status.
+    pub status: LegStatus,
+    /// SQP iterations, all runs included (multistart, full-resolution re-solve).
+    pub iterations: usize,
+    /// Leg evaluations, all runs and the final full-resolution evaluation included.
+    pub evaluations: usize,
+    /// Samples the accepted SQP run used (downsampled or full).
+    pub solved_samples: usize,
+    /// Whether a full-resolution re-solve was needed.
+    pub full_resolution_resolve: bool,
+    /// Wall time (not deterministic; the plan writer omits it by default).
+    pub solve_time: Duration,
+    /// The full-resolution evaluation at x (empty when it failed).
+    pub eval: LegEval,
+}
+
+/// Progress report after each (sub-)leg outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegProgress {
+    /// Mission leg id.
+    pub leg_id: usize,
+    /// Piece label.
+    pub label: String,
+    /// Split depth.
+    pub depth: usize,
+    /// Status of the piece.
+    pub status: LegStatus,
+    /// Whether the piece is final (false when it is about to be split).
+    pub final_piece: bool,
+}
+
+/// Indices kept by downsampling `n` samples to at least `target` (see the module docs);
+/// `None` when no downsampling is needed.
+pub fn downsample_indices(n: usize, target: usize) -> Option<Vec<usize>> {
+    if target < 2 || n <= target {
+        return None;
+    }
+    let stride = (n - 1) / (target - 1);
+    let mut idx: Vec<usize> = (0..n).step_by(stride.max(1)).collect();
+    if idx.last() != Some(&(n - 1)) {
+        idx.push(n - 1);
+    }
+    Some(idx)
+}
+
+/// The thesis' initial guess (sec. 2.3.3): x₂ = 0, x₃ = `x3`, and x₁ that aligns the
+/// spacecraft direction at the middle sample, `R_G/S(x₁) ˢr_C(t_{N/2})`, with the GP12₂ → GP12₁
+/// base direction. The 1-D problem is solved in closed form: with k = ᴳŝ and v = R_F/S ˢr_C,
+/// `Rot(k, x₁) v · e` is maximal at `x₁ = atan2((k × v⊥) · e, v⊥ · e)`.
+pub fn initial_guess(core: &MapperCore<'_>, x3: f64) -> X {
+    let leg = core.leg();
+    let f = core.facility();
+    let mid = &leg.samples[leg.samples.len() / 2];
+    let k = f.lamp.sun_g().into_inner();
+    let r = core.robots();
+    let e = r[0].t_g_b.translation.vector - r[1].t_g_b.translation.vector;
+    let v = core.r_f_s() * mid.r_s;
+    let vp = v - k * k.dot(&v);
+    let ep = e - k * k.dot(&e);
+    let x1 = if vp.norm() > 0.0 && ep.norm() > 0.0 {
+        k.cross(&vp).dot(&ep).atan2(vp.dot(&ep))
+    } else {
+        0.0
+    };
+    [
+        f.bounds.wrap_x1(x1),
+        0.0,
+        x3.clamp(f.bounds.x3[0], f.bounds.x3[1]),
+    ]
+}
+
+/// The SQP problem of one leg: mapper core evaluation on a sample subset, cost and all
+/// constraint rows of every evaluated sample.
+#[derive(Debug)]
+pub struct LegProblem<'c, 'a> {
+    core: &'c MapperCore<'a>,
+    constraints: &'c Constraints,
+    indices: Option<&'c [usize]>,
+    cost: CostSettings,
+    bounds: Bounds,
+    eval: LegEval,
+    rows: usize,
+    backoff: f64,
+}
+
+impl<'c, 'a> LegProblem<'c, 'a> {
+    /// A problem over the samples `indices` (all when `None`).
+    pub fn new(
+        core: &'c MapperCore<'a>,
+        constraints: &'c Constraints,
+        indices: Option<&'c [usize]>,
+        cost: CostSettings,
+    ) -> Self {
+        let f = core.facility();
+        let leg = core.leg();
+        let n = indices.map_or(leg.samples.len(), <[usize]>::len);
+        let duration = leg.samples.last().map_or(0.0, |s| s.t).abs();
+        // x₂ scale: the rate that turns the scene by 1 rad over the leg, within the bounds.
+        let x2_range = f.bounds.x2_rad_s[1] - f.bounds.x2_rad_s[0];
+        let x2_scale = if duration > 0.0 {
+            (1.0 / duration).min(x2_range)
+        } else {
+            x2_range
+        };
+        let bounds = Bounds {
+            lower: f.bounds.lower(),
+            upper: f.bounds.upper(),
+            periodic: [f.bounds.x1_periodic, false, false],
+            scale: [1.0, x2_scale.max(1e-9), 0.5],
+        };
+        LegProblem {
+            core,
+            constraints,
+            indices,
+            cost,
+            bounds,
+            eval: LegEval::default(),
+            rows: n * constraints.rows_per_sample(),
+            backoff: 0.0,
+        }
+    }
+}
+
+impl LegProblem<'_, '_> {
+    /// Adds `backoff` to every constraint value the SQP sees, so that meeting the SQP's
+    /// feasibility tolerance `tol` with `backoff = tol` means every raw value is ≤ 0.
+    pub fn with_backoff(mut self, backoff: f64) -> Self {
+        self.backoff = backoff;
+        self
+    }
+}
+
+impl Problem for LegProblem<'_, '_> {
+    fn n_constraints(&self) -> usize {
+        self.rows
+    }
+    fn bounds(&self) -> Bounds {
+        self.bounds
+    }
+    fn eval(&mut self, x: &X, c: &mut [f64]) -> Result<f64, EvalError> {
+        self.core.evaluate(x, self.indices, &mut self.eval)?;
+        self.constraints.leg_values(&self.eval, c)?;
+        if self.backoff != 0.0 {
+            for v in c.iter_mut() {
+                *v += self.backoff;
+            }
+        }
+        Ok(leg_cost(&self.eval, &self.cost))
+    }
+}
+
+/// Full-resolution evaluation at x: the eval, its cost, max constraint and where.
+fn full_check(
+    core: &MapperCore<'_>,
+    cons: &Constraints,
+    cost: &CostSettings,
+    x: &X,
+) -> Result<(LegEval, f64, f64, WorstConstraint), MapError> {
+    let mut eval = LegEval::default();
+    core.evaluate(x, None, &mut eval)?;
+    let rows = cons.rows_per_sample();
+    let mut c = vec![0.0; rows * eval.samples.len()];
+    cons.leg_values(&eval, &mut c)
+        .map_err(|_| MapError::EmptyLeg)?;
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    for (j, &v) in c.iter().enumerate() {
+        if v > worst.0 || v.is_nan() {
+            worst = (if v.is_nan() { f64::INFINITY } else { v }, j);
+        }
+    }
+    let row = worst.1 % rows;
+    let (family, index) = family_of(cons.model(), row).unwrap_or((Family::RobotRobot, 0));
+    let w = WorstConstraint {
+        sample: worst.1 / rows,
+        row,
+        family,
+        index,
+        value: worst.0,
+    };
+    let f = leg_cost(&eval, cost);
+    Ok((eval, f, worst.0, w))
+}
+
+fn failed(
+    leg: &Leg,
+    label: String,
+    parent: Option<usize>,
+    depth: usize,
+    msg: String,
+    t: Instant,
+) -> LegOutcome {
+    LegOutcome {
+        leg: leg.clone(),
+        label,
+        parent,
+        depth,
+        x: [f64::NAN; 3],
+        cost: f64::NAN,
+        max_constraint: f64::NAN,
+        worst: None,
+        status: LegStatus::Failed(msg),
+        iterations: 0,
+        evaluations: 0,
+        solved_samples: 0,
+        full_resolution_resolve: false,
+        solve_time: t.elapsed(),
+        eval: LegEval::default(),
+    }
+}
+
+fn sqp_err(e: sqp::SqpError) -> String {
+    e.to_string()
+}
+
+/// Solves one (sub-)leg without splitting.
+///
+/// # Returns
+/// Always an outcome; set-up or evaluation failures give [`LegStatus::Failed`].
+pub fn solve_one(
+    facility: &Facility,
+    leg: &Leg,
+    settings: &SolveSettings,
+    label: String,
+    parent: Option<usize>,
+    depth: usize,
+) -> LegOutcome {
+    let start = Instant::now();
+    let core = match MapperCore::new(facility, leg) {
+        Ok(c) => c,
+        Err(e) => return failed(leg, label, parent, depth, e.to_string(), start),
+    };
+    let cons = match Constraints::new(facility, core.robots(), settings.collision) {
+        Ok(c) => c,
+        Err(e) => return failed(leg, label, parent, depth, e.to_string(), start),
+    };
+    let n = leg.samples.len();
+    let indices = settings.downsample.and_then(|m| downsample_indices(n, m));
+    let idx = indices.as_deref();
+    // Starts.
+    let ms = &settings.multistart;
+    let mut starts = Vec::new();
+    for &x3 in &ms.x3_starts {
+        let x0 = initial_guess(&core, x3);
+        for k in 0..ms.x1_starts {
+            let x1 = x0[0] + core::f64::consts::TAU * k as f64 / ms.x1_starts as f64;
+            starts.push([facility.bounds.wrap_x1(x1), x0[1], x0[2]]);
+        }
+    }
+    let tol = settings.sqp.feasibility_tolerance;
+    let make = || LegProblem::new(&core, &cons, idx, settings.cost).with_backoff(tol);
+    let (best, reports) = match sqp::multistart(make, &starts, &settings.sqp) {
+        Ok(r) => r,
+        Err(e) => return failed(leg, label, parent, depth, sqp_err(e), start),
+    };
+    let mut iterations: usize = reports.iter().map(|r| r.iterations).sum();
+    let mut evaluations: usize = reports.iter().map(|r| r.evaluations).sum();
+    let mut report: SqpReport = reports[best].clone();
+    let mut solved_samples = idx.map_or(n, <[usize]>::len);
+    let mut resolved = false;
+    let mut check = full_check(&core, &cons, &settings.cost, &report.x);
+    evaluations += 1;
+    let violates = |c: &Result<(LegEval, f64, f64, WorstConstraint), MapError>| match c {
+        Ok((_, _, m, _)) => *m > 0.0,
+        Err(_) => true,
+    };
+    if indices.is_some() && violates(&check) {
+        // Re-solve at full resolution, warm-started at the downsampled solution.
+        let mut p = LegProblem::new(&core, &cons, None, settings.cost).with_backoff(tol);
+        match sqp::solve(&mut p, &report.x, &settings.sqp) {
+            Ok(r) => {
+                iterations += r.iterations;
+                evaluations += r.evaluations + 1;
+                report = r;
+                solved_samples = n;
+                resolved = true;
+                check = full_check(&core, &cons, &settings.cost, &report.x);
+            }
+            Err(e) => return failed(leg, label, parent, depth, sqp_err(e), start),
+        }
+    }
+    let (eval, cost, max_c, worst) = match check {
+        Ok(c) => c,
+        Err(e) => return failed(leg, label, parent, depth, e.to_string(), start),
+    };
+    let mut status = LegStatus::from_sqp(report.status);
+    if status == LegStatus::Converged && max_c > 0.0 {
+        // Converged on the downsampled leg but infeasible between its samples, and the
+        // full-resolution run did not happen (cannot occur) or did not fix it.
+        status = LegStatus::Infeasible;
+    }
+    LegOutcome {
+        leg: leg.clone(),
+        label,
+        parent,
+        depth,
+        x: report.x,
+        cost,
+        max_constraint: max_c,
+        worst: Some(worst),
+        status,
+        iterations,
+        evaluations,
+        solved_samples,
+        full_resolution_resolve: resolved,
+        solve_time: start.elapsed(),
+        eval,
+    }
+}
+
+/// The two halves of a leg, each extending `overlap` samples across the middle, with their
+/// times re-based to start at 0. `None` when the leg is too short to split.
+pub fn split_leg(leg: &Leg, overlap: usize) -> Option<(Leg, Leg)> {
+    let n = leg.samples.len();
+    if n < 4 {
+        return None;
+    }
+    let mid = n / 2;
+    let a_end = (mid + overlap).min(n - 1);
+    let b_start = mid.saturating_sub(overlap);
+    let piece = |from: usize, to: usize| {
+        let t0 = leg.samples[from].t;
+        let mut samples = leg.samples[from..=to].to_vec();
+        for s in &mut samples {
+            s.t -= t0;
+        }
+        let dt = leg.scaling.delta_t;
+        Leg {
+            id: leg.id,
+            mission_range: (
+                leg.samples[from].mission_index,
+                leg.samples[to].mission_index,
+            ),
+            t0_mission: leg.t0_mission + if dt != 0.0 { t0 / dt } else { 0.0 },
+            hemisphere: leg.hemisphere,
+            scaling: leg.scaling,
+            sun_s: leg.sun_s,
+            samples,
+        }
+    };
+    Some((piece(0, a_end), piece(b_start, n - 1)))
+}
+
+fn solve_tree(
+    facility: &Facility,
+    leg: &Leg,
+    settings: &SolveSettings,
+    label: String,
+    depth: usize,
+    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
+) -> Vec<LegOutcome> {
+    let parent = if depth == 0 { None } else { Some(leg.id) };
+    let out = solve_one(facility, leg, settings, label.clone(), parent, depth);
+    let failed_to_converge = out.status != LegStatus::Converged;
+    let split = if failed_to_converge && depth < settings.max_split_depth {
+        split_leg(leg, settings.split_overlap)
+    } else {
+        None
+    };
+    if let Some(p) = progress {
+        p(LegProgress {
+            leg_id: leg.id,
+            label: label.clone(),
+            depth,
+            status: out.status.clone(),
+            final_piece: split.is_none(),
+        });
+    }
+    match split {
+        None => vec![out],
+        Some((a, b)) => {
+            let (mut ra, rb) = rayon::join(
+                || {
+                    solve_tree(
+                        facility,
+                        &a,
+                        settings,
+                        format!("{label}.0"),
+                        depth + 1,
+                        progress,
+                    )
+                },
+                || {
+                    solve_tree(
+                        facility,
+                        &b,
+                        settings,
+                        format!("{label}.1"),
+                        depth + 1,
+                        progress,
+                    )
+                },
+            );
+            ra.extend(rb);
+            ra
+        }
+    }
+}
+
+/// Solves every leg (in parallel with rayon, on `settings.threads` threads when given) and
+/// returns the outcomes in leg order, split pieces in order within their leg. Never drops a
+/// leg: failures come back as outcomes with their status.
+pub fn solve(
+    facility: &Facility,
+    legs: &[Leg],
+    settings: &SolveSettings,
+    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
+) -> Vec<LegOutcome> {
+    if let Err(e) = settings.validate() {
+        let t = Instant::now();
+        return legs
+            .iter()
+            .map(|l| failed(l, l.id.to_string(), None, 0, e.to_string(), t))
+            .collect();
+    }
+    let run = || -> Vec<LegOutcome> {
+        let per_leg: Vec<Vec<LegOutcome>> = legs
+            .par_iter()
+            .map(|l| solve_tree(facility, l, settings, l.id.to_string(), 0, progress))
+            .collect();
+        per_leg.into_iter().flatten().collect()
+    };
+    match settings.threads {
+        None => run(),
+        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n).build() {
+            Ok(pool) => pool.install(run),
+            Err(e) => {
+                let t = Instant::now();
+                legs.iter()
+                    .map(|l| failed(l, l.id.to_string(), None, 0, format!("thread pool: {e}"), t))
+                    .collect()
+            }
+        },
+    }
+}
+
+impl From<ConstraintError> for LegStatus {
+    fn from(e: ConstraintError) -> Self {
+        LegStatus::Failed(e.to_string())
+    }
+}

@@ -1,0 +1,535 @@
+//! Validation of a mapped leg (thesis sec. 2.3.4): everything is reconstructed from the joint
+//! trajectories alone (FK of `q`, FK velocities `J(q) q̇`) and compared with the leg.
+//!
+//! 1. **Trajectory validation** in {T} and in {N}: ᵀr_C, ᵀv_C, R_T/C, ᵀŝ and the phase angle;
+//!    ᴺr_C, ᴺv_C, R_N/C, R_N/T, ᴺŝ using the stored pre-processing rotations `R_S/N`, `ω_S/N`
+//!    and x (`R_N/G = R_N/S R_S/F R_F/R R_R/O`).
+//! 2. **Robotics validation**: IVK joint rates against differentiated IK joints (second-order
+//!    differences on the possibly non-uniform time grid; one-sided at the ends) and
+//!    trapezoid-integrated IVK rates against the IK joints, per joint.
+//! 3. **Camera emulation**: points on the mock-up ellipsoid projected through the camera model
+//!    from the mission geometry (the leg in {S}) and from the robots' FK; pixel errors.
+//! 4. **Invariance** (the proofs of sec. 2.3.1): the phase angle of every surface point and
+//!    the camera–surface-point distances are the same in the room as in the leg.
+//!
+//! # Error measures
+//!
+//! Vector errors are `‖a − b‖`; "relative" divides by the largest norm of the reference over
+//! the leg (so a small vector near zero does not blow the ratio up). Rotation errors are
+//! `2 asin(‖R_a − R_b‖_F / (2√2))`, exact to machine precision (the trace form is not).
+//! Angles between unit vectors use `atan2(‖a × b‖, a · b)`. Positions and velocities are in
+//! facility (scaled) units: divide by δ_L, δ_L/δ_T for real units (relative errors are the
+//! same).
+
+use gp12_kin::{fk, jacobian, Gp12};
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Unit, Vector3, Vector6};
+use serde::Serialize;
+
+use crate::camera::{ellipsoid_normal, ellipsoid_points};
+use crate::core::{align, rodrigues, MapError, MapperCore};
+use crate::eval::{LegEval, X};
+use crate::facility::Facility;
+use crate::leg::{Leg, LegSample};
+
+/// Number of mock-up surface points used by [`validate_leg`] for the camera emulation and the
+/// invariance checks.
+pub const SURFACE_POINTS: usize = 64;
+
+/// Reconstruction errors in one frame ({T} or {N}).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct FrameErrors {
+    /// max ‖Δr_C‖ / max ‖r_C‖.
+    pub position_rel: f64,
+    /// max ‖Δr_C‖, m (facility units).
+    pub position_abs_m: f64,
+    /// max ‖Δv_C‖ / max ‖v_C‖.
+    pub velocity_rel: f64,
+    /// max ‖Δv_C‖, m/s (facility units).
+    pub velocity_abs_m_s: f64,
+    /// Camera attitude error (`R_T/C` or `R_N/C`), rad.
+    pub camera_attitude_rad: f64,
+    /// Target attitude error `R_N/T`, rad (`None` in {T}, where it is the identity).
+    pub target_attitude_rad: Option<f64>,
+    /// Sun direction error, rad.
+    pub sun_rad: f64,
+    /// Phase angle (Sun–target–spacecraft) error, rad.
+    pub phase_rad: f64,
+}
+
+/// Robotics validation of one robot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct RoboticsErrors {
+    /// Per joint: max |q̇_IVK − dq/dt| over interior samples (central differences), rad/s.
+    pub qdot_vs_central_rad_s: [f64; 6],
+    /// Per joint: max |q̇_IVK − dq/dt| at the two end samples (one-sided differences), rad/s.
+    pub qdot_vs_one_sided_rad_s: [f64; 6],
+    /// Per joint: max |q_0 + ∫ q̇_IVK dt (trapezoid) − q_IK|, rad.
+    pub integrated_vs_ik_rad: [f64; 6],
+    /// max ‖J(q) q̇ − commanded twist‖ (the IVK residual), mixed units (rad/s and m/s).
+    pub twist_residual: f64,
+    /// max ‖FK(q) − commanded pose‖: position part, m.
+    pub pose_position_m: f64,
+    /// max ‖FK(q) − commanded pose‖: rotation part, rad.
+    pub pose_rotation_rad: f64,
+    /// Samples with a positive reach margin (IK returned the limit configuration).
+    pub unreachable_samples: usize,
+    /// Samples where IVK used its damped fallback.
+    pub damped_samples: usize,
+}
+
+/// Camera emulation errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct CameraErrors {
+    /// Surface points per sample.
+    pub points_per_sample: usize,
+    /// Point–sample pairs inside the image (of the mission-geometry projection).
+    pub in_image: usize,
+    /// Of those, pairs on the side of the ellipsoid facing the camera.
+    pub visible: usize,
+    /// max pixel distance between the two projections over the in-image pairs, px.
+    pub max_px: f64,
+    /// RMS of that distance, px.
+    pub rms_px: f64,
+    /// max ‖Δ ᶜp‖ over all point–sample pairs (points in {C}), m.
+    pub max_camera_frame_m: f64,
+}
+
+/// Invariance of the illumination and of the relative geometry (sec. 2.3.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct InvarianceErrors {
+    /// max |φ_room − φ_leg| of the Sun phase angle at every surface point, rad
+    /// (φ = angle between the point's position from the target centre and the Sun).
+    pub surface_phase_rad: f64,
+    /// max |d_room − d_leg| / max d_leg of the camera–surface-point distances.
+    pub distance_rel: f64,
+}
+
+/// Everything [`validate_leg`] measures, as numbers (serde-serialisable).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ValidationReport {
+    /// Leg id.
+    pub leg_id: usize,
+    /// The x of the evaluation.
+    pub x: X,
+    /// Samples validated.
+    pub samples: usize,
+    /// Samples of the evaluation that could not be validated (index outside the leg, or a
+    /// kinematics error on them).
+    pub skipped_samples: usize,
+    /// Why validation could not run at all, if so (then all numbers are zero).
+    pub error: Option<String>,
+    /// Trajectory validation in the target frame {T}.
+    pub target_frame: FrameErrors,
+    /// Trajectory validation in the inertial frame {N}.
+    pub inertial_frame: FrameErrors,
+    /// Robotics validation `[GP12₁, GP12₂]`.
+    pub robotics: [RoboticsErrors; 2],
+    /// Camera emulation.
+    pub camera: CameraErrors,
+    /// Invariance of illumination and relative geometry.
+    pub invariance: InvarianceErrors,
+}
+
+/// Rotation error `2 asin(‖A − B‖_F / (2√2))`, rad.
+pub fn rotation_error(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    let d = (a - b).norm() / (2.0 * core::f64::consts::SQRT_2);
+    2.0 * d.min(1.0).asin()
+}
+
+/// Angle between two vectors, `atan2(‖a × b‖, a · b)`, rad (0 if either is zero).
+pub fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// What FK of both robots says at one sample.
+struct Reconstructed {
+    t_g_c: Isometry3<f64>,
+    t_g_t: Isometry3<f64>,
+    twist_c: Vector6<f64>,
+    twist_t: Vector6<f64>,
+}
+
+fn reconstruct(robots: &[Gp12; 2], q: [&gp12_kin::Joints; 2], qdot: [&gp12_kin::Joints; 2]) -> Option<Reconstructed> {
+    let mut poses = [Isometry3::identity(); 2];
+    let mut twists = [Vector6::zeros(); 2];
+    for r in 0..2 {
+        let f = fk(&robots[r], q[r]).ok()?;
+        let j = jacobian(&robots[r], q[r]).ok()?;
+        poses[r] = f.t_g_ee;
+        twists[r] = j * Vector6::from_column_slice(qdot[r]);
+    }
+    Some(Reconstructed {
+        t_g_c: poses[0],
+        t_g_t: poses[1],
+        twist_c: twists[0],
+        twist_t: twists[1],
+    })
+}
+
+fn ang(t: &Vector6<f64>) -> Vector3<f64> {
+    Vector3::new(t[0], t[1], t[2])
+}
+
+fn lin(t: &Vector6<f64>) -> Vector3<f64> {
+    Vector3::new(t[3], t[4], t[5])
+}
+
+fn rot(iso: &Isometry3<f64>) -> Matrix3<f64> {
+    iso.rotation.to_rotation_matrix().into_inner()
+}
+
+/// Running maxima for one frame.
+#[derive(Default)]
+struct FrameAcc {
+    dr: f64,
+    r_ref: f64,
+    dv: f64,
+    v_ref: f64,
+    att_c: f64,
+    att_t: Option<f64>,
+    sun: f64,
+    phase: f64,
+}
+
+impl FrameAcc {
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        &mut self,
+        r: (&Vector3<f64>, &Vector3<f64>),
+        v: (&Vector3<f64>, &Vector3<f64>),
+        att_c: (&Matrix3<f64>, &Matrix3<f64>),
+        att_t: Option<(&Matrix3<f64>, &Matrix3<f64>)>,
+        sun: (&Vector3<f64>, &Vector3<f64>),
+    ) {
+        self.dr = self.dr.max((r.0 - r.1).norm());
+        self.r_ref = self.r_ref.max(r.1.norm());
+        self.dv = self.dv.max((v.0 - v.1).norm());
+        self.v_ref = self.v_ref.max(v.1.norm());
+        self.att_c = self.att_c.max(rotation_error(att_c.0, att_c.1));
+        if let Some((a, b)) = att_t {
+            self.att_t = Some(self.att_t.unwrap_or(0.0).max(rotation_error(a, b)));
+        }
+        self.sun = self.sun.max(angle_between(sun.0, sun.1));
+        let phase_a = angle_between(sun.0, r.0);
+        let phase_b = angle_between(sun.1, r.1);
+        self.phase = self.phase.max((phase_a - phase_b).abs());
+    }
+
+    fn finish(&self) -> FrameErrors {
+        let rel = |d: f64, r: f64| if r > 0.0 { d / r } else { d };
+        FrameErrors {
+            position_rel: rel(self.dr, self.r_ref),
+            position_abs_m: self.dr,
+            velocity_rel: rel(self.dv, self.v_ref),
+            velocity_abs_m_s: self.dv,
+            camera_attitude_rad: self.att_c,
+            target_attitude_rad: self.att_t,
+            sun_rad: self.sun,
+            phase_rad: self.phase,
+        }
+    }
+}
+
+/// `R_G/S(t)` rebuilt from x the way sec. 2.3.4 does: `R_O/R(t) R_R/F R_F/S`.
+fn r_g_s(r_f_s: &Matrix3<f64>, sun_g: &Unit<Vector3<f64>>, x: &X, t: f64) -> Matrix3<f64> {
+    rodrigues(sun_g, x[1] * t) * rodrigues(sun_g, x[0]) * r_f_s
+}
+
+/// Validates a leg evaluation `eval` (from [`MapperCore::evaluate`] on `leg` in `facility`)
+/// from its joint trajectories; see the module docs for what is measured.
+///
+/// Never fails: problems that stop the validation (an invalid facility, an empty leg) are
+/// reported in [`ValidationReport::error`]; samples that cannot be reconstructed are counted
+/// in [`ValidationReport::skipped_samples`].
+pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> ValidationReport {
+    let mut report = ValidationReport {
+        leg_id: leg.id,
+        x: eval.x,
+        ..ValidationReport::default()
+    };
+    let core = match MapperCore::new(facility, leg) {
+        Ok(c) => c,
+        Err(e) => {
+            report.error = Some(e.to_string());
+            return report;
+        }
+    };
+    let robots = core.robots();
+    let x = eval.x;
+    let sun_g = facility.lamp.sun_g();
+    let r_f_s = align(&leg.sun_s, &sun_g);
+    let omega = sun_g.into_inner() * x[1];
+    let delta_t = leg.scaling.delta_t;
+    let semi = facility.mockup.semi_axes();
+    let surface = ellipsoid_points(&semi, SURFACE_POINTS);
+    let cam = &facility.camera;
+
+    let mut acc_t = FrameAcc::default();
+    let mut acc_n = FrameAcc::default();
+    let mut rob = [RoboticsErrors::default(); 2];
+    let mut camera = CameraErrors {
+        points_per_sample: surface.len(),
+        ..CameraErrors::default()
+    };
+    let mut px_sq_sum = 0.0;
+    let mut inv = InvarianceErrors::default();
+    let mut d_ref: f64 = 0.0;
+    let mut d_err: f64 = 0.0;
+
+    let mut series: Vec<(f64, [gp12_kin::Joints; 2], [gp12_kin::Joints; 2])> =
+        Vec::with_capacity(eval.samples.len());
+
+    for se in &eval.samples {
+        let Some(s) = leg.samples.get(se.index) else {
+            report.skipped_samples += 1;
+            continue;
+        };
+        let r0 = &se.robots[0];
+        let r1 = &se.robots[1];
+        let Some(rec) = reconstruct(robots, [&r0.q, &r1.q], [&r0.qdot, &r1.qdot]) else {
+            report.skipped_samples += 1;
+            continue;
+        };
+        report.samples += 1;
+        series.push((se.t, [r0.q, r1.q], [r0.qdot, r1.qdot]));
+        for (r, rs) in se.robots.iter().enumerate() {
+            let (pose, tw) = if r == 0 {
+                (&rec.t_g_c, &rec.twist_c)
+            } else {
+                (&rec.t_g_t, &rec.twist_t)
+            };
+            let e = &mut rob[r];
+            e.twist_residual = e.twist_residual.max((tw - rs.twist).norm());
+            e.pose_position_m = e
+                .pose_position_m
+                .max((pose.translation.vector - rs.t_g_ee.translation.vector).norm());
+            e.pose_rotation_rad = e
+                .pose_rotation_rad
+                .max(rotation_error(&rot(pose), &rot(&rs.t_g_ee)));
+            if rs.reach_margin > 0.0 {
+                e.unreachable_samples += 1;
+            }
+            if rs.damped {
+                e.damped_samples += 1;
+            }
+        }
+        validate_sample(
+            s,
+            leg,
+            &rec,
+            &r_f_s,
+            &sun_g,
+            &omega,
+            &x,
+            delta_t,
+            &mut acc_t,
+            &mut acc_n,
+        );
+
+        // Camera emulation and invariance.
+        let r_s_t = s.r_s_t.matrix();
+        let r_s_c = s.r_s_c.matrix();
+        let r_g_t = rot(&rec.t_g_t);
+        let r_g_c = rot(&rec.t_g_c);
+        let p_t = rec.t_g_t.translation.vector;
+        let p_c = rec.t_g_c.translation.vector;
+        let r_t_c_leg = r_s_t.transpose() * s.r_s; // ᵀr_C from the leg
+        for p in &surface {
+            // Mission geometry (in {S}, target centre at the origin).
+            let p_s = r_s_t * p.coords;
+            let c_leg = r_s_c.transpose() * (p_s - s.r_s);
+            // Room geometry from FK.
+            let p_g = p_t + r_g_t * p.coords;
+            let c_room = r_g_c.transpose() * (p_g - p_c);
+            camera.max_camera_frame_m = camera.max_camera_frame_m.max((c_leg - c_room).norm());
+            if let (Some(a), Some(b)) = (cam.project(&c_leg), cam.project(&c_room)) {
+                if cam.in_image(&a) {
+                    camera.in_image += 1;
+                    let n = ellipsoid_normal(&semi, p);
+                    if n.dot(&(r_t_c_leg - p.coords)) > 0.0 {
+                        camera.visible += 1;
+                    }
+                    let d2 = (a.u - b.u).powi(2) + (a.v - b.v).powi(2);
+                    px_sq_sum += d2;
+                    camera.max_px = camera.max_px.max(d2.sqrt());
+                }
+            }
+            // Invariance: phase angle at the surface point, camera–point distance.
+            let phase_leg = angle_between(&p_s, &leg.sun_s);
+            let phase_room = angle_between(&(r_g_t * p.coords), &sun_g);
+            inv.surface_phase_rad = inv.surface_phase_rad.max((phase_leg - phase_room).abs());
+            let d_leg = (s.r_s - p_s).norm();
+            let d_room = (p_c - p_g).norm();
+            d_ref = d_ref.max(d_leg);
+            d_err = d_err.max((d_leg - d_room).abs());
+        }
+    }
+    if camera.in_image > 0 {
+        camera.rms_px = (px_sq_sum / camera.in_image as f64).sqrt();
+    }
+    inv.distance_rel = if d_ref > 0.0 { d_err / d_ref } else { d_err };
+    report.target_frame = acc_t.finish();
+    report.inertial_frame = acc_n.finish();
+    for r in 0..2 {
+        robotics_series(&series, r, &mut rob[r]);
+    }
+    report.robotics = rob;
+    report.camera = camera;
+    report.invariance = inv;
+    report
+}
+
+#[allow(clippy::too_many_arguments)]
+fn validate_sample(
+    s: &LegSample,
+    leg: &Leg,
+    rec: &Reconstructed,
+    r_f_s: &Matrix3<f64>,
+    sun_g: &Unit<Vector3<f64>>,
+    omega: &Vector3<f64>,
+    x: &X,
+    delta_t: f64,
+    acc_t: &mut FrameAcc,
+    acc_n: &mut FrameAcc,
+) {
+    let r_g_c = rot(&rec.t_g_c);
+    let r_g_t = rot(&rec.t_g_t);
+    let dp = rec.t_g_c.translation.vector - rec.t_g_t.translation.vector;
+    let dv = lin(&rec.twist_c) - lin(&rec.twist_t);
+    let w_t = ang(&rec.twist_t);
+    let sun = sun_g.into_inner();
+
+    // {T}: from FK only.
+    let r_t_g = r_g_t.transpose();
+    let t_r = r_t_g * dp;
+    let t_v = r_t_g * dv - (r_t_g * w_t).cross(&t_r);
+    let t_r_t_c = r_t_g * r_g_c;
+    let t_sun = r_t_g * sun;
+    // Reference from the leg: ᵀr = R_S/Tᵀ ˢr, ᵀv = R_S/Tᵀ (ˢv − ˢω_S/T × ˢr).
+    let r_s_t = s.r_s_t.matrix();
+    let ref_r = r_s_t.transpose() * s.r_s;
+    let ref_v = r_s_t.transpose() * (s.v_s - s.w_s_t.cross(&s.r_s));
+    let ref_r_t_c = r_s_t.transpose() * s.r_s_c.matrix();
+    let ref_sun = r_s_t.transpose() * leg.sun_s.into_inner();
+    acc_t.add(
+        (&t_r, &ref_r),
+        (&t_v, &ref_v),
+        (&t_r_t_c, &ref_r_t_c),
+        None,
+        (&t_sun, &ref_sun),
+    );
+
+    // {N}: R_N/G = R_N/S R_S/G(t), R_S/G = (R_O/R R_R/F R_F/S)ᵀ.
+    let r_s_g = r_g_s(r_f_s, sun_g, x, s.t).transpose();
+    let r_n_s = s.r_s_n.matrix().transpose();
+    let w_sn = s.w_s_n / delta_t; // ω_S/N in {S}, per facility second
+    let s_dp = r_s_g * dp;
+    let n_r = r_n_s * s_dp;
+    let n_v = r_n_s * (w_sn.cross(&s_dp) + r_s_g * (dv - omega.cross(&dp)));
+    let n_r_n_c = r_n_s * r_s_g * r_g_c;
+    let n_r_n_t = r_n_s * r_s_g * r_g_t;
+    let n_sun = r_n_s * r_s_g * sun;
+    let ref_n_r = r_n_s * s.r_s;
+    let ref_n_v = r_n_s * (s.v_s + w_sn.cross(&s.r_s));
+    let ref_n_c = r_n_s * s.r_s_c.matrix();
+    let ref_n_t = r_n_s * s.r_s_t.matrix();
+    let ref_n_sun = r_n_s * leg.sun_s.into_inner();
+    acc_n.add(
+        (&n_r, &ref_n_r),
+        (&n_v, &ref_n_v),
+        (&n_r_n_c, &ref_n_c),
+        Some((&n_r_n_t, &ref_n_t)),
+        (&n_sun, &ref_n_sun),
+    );
+}
+
+type Series = [(f64, [gp12_kin::Joints; 2], [gp12_kin::Joints; 2])];
+
+fn robotics_series(series: &Series, r: usize, e: &mut RoboticsErrors) {
+    let n = series.len();
+    if n < 2 {
+        return;
+    }
+    let q = |k: usize| series[k].1[r];
+    let qd = |k: usize| series[k].2[r];
+    let t = |k: usize| series[k].0;
+    // Central differences (second order on a non-uniform grid) at interior samples.
+    for k in 1..n - 1 {
+        let h1 = t(k) - t(k - 1);
+        let h2 = t(k + 1) - t(k);
+        if !(h1 > 0.0 && h2 > 0.0) {
+            continue;
+        }
+        for j in 0..6 {
+            let d = (h1 * h1 * q(k + 1)[j] - h2 * h2 * q(k - 1)[j] - (h1 * h1 - h2 * h2) * q(k)[j])
+                / (h1 * h2 * (h1 + h2));
+            e.qdot_vs_central_rad_s[j] = e.qdot_vs_central_rad_s[j].max((qd(k)[j] - d).abs());
+        }
+    }
+    // One-sided at the ends.
+    for (k, a, b) in [(0, 0, 1), (n - 1, n - 2, n - 1)] {
+        let h = t(b) - t(a);
+        if h > 0.0 {
+            for j in 0..6 {
+                let d = (q(b)[j] - q(a)[j]) / h;
+                e.qdot_vs_one_sided_rad_s[j] =
+                    e.qdot_vs_one_sided_rad_s[j].max((qd(k)[j] - d).abs());
+            }
+        }
+    }
+    // Trapezoid integration of the IVK rates.
+    let mut qi = q(0);
+    for k in 1..n {
+        let h = t(k) - t(k - 1);
+        for j in 0..6 {
+            qi[j] += 0.5 * h * (qd(k - 1)[j] + qd(k)[j]);
+            e.integrated_vs_ik_rad[j] = e.integrated_vs_ik_rad[j].max((qi[j] - q(k)[j]).abs());
+        }
+    }
+}
+
+/// Task-space invariance for several x (sec. 2.3.1): for every leg sample and every surface
+/// point of the mock-up, the Sun phase angle at the point and the camera–point distance from
+/// the commanded poses ([`MapperCore::commanded`]) equal those of the leg in {S}.
+///
+/// # Errors
+///
+/// As [`MapperCore::new`] and [`MapperCore::commanded`].
+pub fn invariance(
+    facility: &Facility,
+    leg: &Leg,
+    xs: &[X],
+    points: usize,
+) -> Result<InvarianceErrors, MapError> {
+    let core = MapperCore::new(facility, leg)?;
+    let semi = facility.mockup.semi_axes();
+    let surface: Vec<Point3<f64>> = ellipsoid_points(&semi, points);
+    let sun_g = facility.lamp.sun_g();
+    let mut out = InvarianceErrors::default();
+    let mut d_ref: f64 = 0.0;
+    let mut d_err: f64 = 0.0;
+    for x in xs {
+        for (i, s) in leg.samples.iter().enumerate() {
+            let c = core.commanded(x, i)?;
+            let r_g_t = rot(&c.t_g_t);
+            for p in &surface {
+                let p_s = s.r_s_t * p.coords;
+                let p_g = c.t_g_t.translation.vector + r_g_t * p.coords;
+                let phase_leg = angle_between(&p_s, &leg.sun_s);
+                let phase_room = angle_between(&(r_g_t * p.coords), &sun_g);
+                out.surface_phase_rad = out.surface_phase_rad.max((phase_leg - phase_room).abs());
+                let d_leg = (s.r_s - p_s).norm();
+                let d_room = (c.t_g_c.translation.vector - p_g).norm();
+                d_ref = d_ref.max(d_leg);
+                d_err = d_err.max((d_leg - d_room).abs());
+            }
+        }
+    }
+    out.distance_rel = if d_ref > 0.0 { d_err / d_ref } else { d_err };
+    Ok(out)
+}
+
+/// `R_T/C` of a commanded or reconstructed pair of poses (convenience for plots).
+pub fn r_t_c(t_g_c: &Isometry3<f64>, t_g_t: &Isometry3<f64>) -> Rotation3<f64> {
+    Rotation3::from_matrix_unchecked(rot(t_g_t).transpose() * rot(t_g_c))
+}

@@ -1,0 +1,284 @@
+//! Constraint rows: capsule distances against parry (the oracle), the capsule model against
+//! the thesis' joint-point model on simple cases, check_state on hand-built violations, row
+//! names and families, and continuity / finite-difference consistency of every row along x
+//! on a leg of the embedded mission.
+
+use gp12_kin::Gp12;
+use mapper::collision::{
+    segment_distance_squared, signed_distance, signed_distance_parry, Capsule,
+};
+use mapper::constraints::{
+    check_state, constraint_names, family_of, rows_per_sample, CollisionModel, Constraints, Family,
+    RobotState,
+};
+use mapper::facility::Facility;
+use mapper::leg::Hemisphere;
+use nalgebra::Point3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn robots(f: &Facility) -> [Gp12; 2] {
+    [f.robot(0, Hemisphere::North), f.robot(1, Hemisphere::North)]
+}
+
+fn rand_point(rng: &mut ChaCha8Rng) -> Point3<f64> {
+    Point3::new(
+        rng.gen_range(-1.0..1.0),
+        rng.gen_range(-1.0..1.0),
+        rng.gen_range(-1.0..1.0),
+    )
+}
+
+#[test]
+fn capsule_distance_matches_parry_contact() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut checked = 0;
+    for k in 0..4000 {
+        let mut a = Capsule::new(
+            rand_point(&mut rng),
+            rand_point(&mut rng),
+            rng.gen_range(0.0..0.3),
+        );
+        let b = Capsule::new(
+            rand_point(&mut rng),
+            rand_point(&mut rng),
+            rng.gen_range(0.0..0.3),
+        );
+        if k % 10 == 0 {
+            a.b = a.a; // balls too
+        }
+        if k % 13 == 0 {
+            // parallel segments
+            a.b = a.a + (b.b - b.a);
+        }
+        let seg = segment_distance_squared(&a.a, &a.b, &b.a, &b.b).sqrt();
+        let ours = signed_distance(&a, &b);
+        let theirs = signed_distance_parry(&a, &b, 10.0).expect("parry answers");
+        // Where the axes nearly touch, EPA's penetration depth is a different quantity.
+        if seg > 1e-3 {
+            assert!(
+                (ours - theirs).abs() < 1e-6,
+                "case {k}: {ours} vs parry {theirs} ({a:?}, {b:?})"
+            );
+            checked += 1;
+        }
+        // Brute force: the segment distance is the minimum over dense pairs of points.
+        if k < 200 {
+            let mut best = f64::INFINITY;
+            for i in 0..=60 {
+                for j in 0..=60 {
+                    let p = a.a + (a.b - a.a) * (i as f64 / 60.0);
+                    let q = b.a + (b.b - b.a) * (j as f64 / 60.0);
+                    best = best.min((p - q).norm());
+                }
+            }
+            assert!(
+                seg <= best + 1e-12 && best - seg < 0.05,
+                "case {k}: {seg} vs grid {best}"
+            );
+        }
+    }
+    assert!(checked > 3000);
+}
+
+fn zero_radius_facility() -> Facility {
+    let mut f = Facility::raffaello();
+    for r in &mut f.robots {
+        r.base_radius_m = 0.0;
+        r.link_radii_m = [0.0; 6];
+    }
+    f.camera.body_size_m = [0.0; 3];
+    f.mockup.body_semi_axes_m = [0.0; 3];
+    f
+}
+
+/// Two "robots" whose joint points lie on two parallel vertical lines at the same heights:
+/// the closest capsule features are the points themselves.
+fn parallel_points(dx: f64) -> [[Point3<f64>; 7]; 2] {
+    let a = std::array::from_fn(|k| Point3::new(0.5, 0.0, 0.3 + 0.2 * k as f64));
+    let b = std::array::from_fn(|k| Point3::new(0.5 + dx, 0.0, 0.3 + 0.2 * k as f64));
+    [a, b]
+}
+
+fn rr_rows(model: CollisionModel) -> std::ops::Range<usize> {
+    let start = (0..rows_per_sample(model))
+        .find(|&r| family_of(model, r).map(|f| f.0) == Some(Family::RobotRobot))
+        .unwrap();
+    let n = if model == CollisionModel::Capsules {
+        64
+    } else {
+        49
+    };
+    start..start + n
+}
+
+#[test]
+fn capsule_model_matches_joint_points_on_parallel_arms() {
+    let f = zero_radius_facility();
+    let rb = robots(&f);
+    let q = [0.0; 6];
+    for dx in [0.1, 0.25, 0.6] {
+        let pts = parallel_points(dx);
+        let st = |i: usize| RobotState {
+            q: &q,
+            qdot: &q,
+            reach_margin: -1.0,
+            points: &pts[i],
+        };
+        let mut worst = [0.0; 2];
+        for (m, model) in [CollisionModel::JointPoints, CollisionModel::Capsules]
+            .into_iter()
+            .enumerate()
+        {
+            let c = Constraints::new(&f, &rb, model).unwrap();
+            let mut v = vec![0.0; c.rows_per_sample()];
+            c.sample_values([st(0), st(1)], &mut v).unwrap();
+            let rr = rr_rows(model);
+            worst[m] = v[rr].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        }
+        // δ_robot − min distance, the min distance being dx in both models.
+        assert!(
+            (worst[0] - (f.margins.robot_m - dx)).abs() < 1e-12,
+            "{worst:?}"
+        );
+        assert!((worst[1] - worst[0]).abs() < 1e-12, "{worst:?}");
+    }
+}
+
+#[test]
+fn capsule_model_is_never_less_conservative() {
+    // With real radii, every capsule row bound is at least as tight as the point rows.
+    let f = Facility::raffaello();
+    let rb = robots(&f);
+    let jp = Constraints::new(&f, &rb, CollisionModel::JointPoints).unwrap();
+    let cp = Constraints::new(&f, &rb, CollisionModel::Capsules).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let q = [0.0; 6];
+    for _ in 0..200 {
+        let pts: [[Point3<f64>; 7]; 2] = std::array::from_fn(|_| {
+            std::array::from_fn(|_| {
+                Point3::new(
+                    rng.gen_range(0.0..2.0),
+                    rng.gen_range(-1.0..1.0),
+                    rng.gen_range(0.3..2.0),
+                )
+            })
+        });
+        let st = |i: usize| RobotState {
+            q: &q,
+            qdot: &q,
+            reach_margin: -1.0,
+            points: &pts[i],
+        };
+        let mut a = vec![0.0; jp.rows_per_sample()];
+        let mut b = vec![0.0; cp.rows_per_sample()];
+        jp.sample_values([st(0), st(1)], &mut a).unwrap();
+        cp.sample_values([st(0), st(1)], &mut b).unwrap();
+        let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (ra, rb2) = (
+            rr_rows(CollisionModel::JointPoints),
+            rr_rows(CollisionModel::Capsules),
+        );
+        assert!(max(&b[rb2]) >= max(&a[ra]) - 1e-12);
+        // Same per-point rows (walls, ceiling) are tighter by the point radii.
+        let names_a = constraint_names(CollisionModel::JointPoints);
+        let names_b = constraint_names(CollisionModel::Capsules);
+        for (i, n) in names_a.iter().enumerate() {
+            if n.contains("wall") || n.starts_with("ceiling") || n.contains("floor") {
+                let j = names_b.iter().position(|m| m == n).unwrap();
+                assert!(b[j] >= a[i] - 1e-12, "{n}");
+            }
+        }
+    }
+}
+
+#[test]
+fn names_and_families_are_consistent() {
+    for (model, n) in [
+        (CollisionModel::JointPoints, 175),
+        (CollisionModel::Capsules, 215),
+    ] {
+        assert_eq!(rows_per_sample(model), n);
+        let names = constraint_names(model);
+        assert_eq!(names.len(), n);
+        let mut sorted = names.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), n, "names are unique");
+        for (row, name) in names.iter().enumerate() {
+            let (fam, _) = family_of(model, row).unwrap();
+            assert!(name.starts_with(&fam.label()), "{name} vs {fam}");
+        }
+        assert!(family_of(model, n).is_none());
+    }
+    // The thesis' 161 rows + 14 ceiling rows.
+    assert_eq!(rows_per_sample(CollisionModel::JointPoints) - 14, 161);
+}
+
+#[test]
+fn check_state_names_the_violations() {
+    let f = Facility::raffaello();
+    let rb = robots(&f);
+    // A comfortable pose for each robot: arms folded up, away from each other.
+    let q1 = [0.0, -0.3, 0.2, 0.0, -0.8, 0.0];
+    let q2 = [0.0, -0.3, 0.2, 0.0, -0.8, 0.0];
+    let z = [0.0; 6];
+    for model in [CollisionModel::JointPoints, CollisionModel::Capsules] {
+        let mut out = Vec::new();
+        check_state(&f, &rb, [&q1, &q2], [&z, &z], model, &mut out).unwrap();
+        // Speed: 4.53 − 1 rad/s margin → 3.6 rad/s on S of GP12₂ violates z6[0].
+        let mut fast = z;
+        fast[0] = 3.6;
+        let mut out2 = Vec::new();
+        check_state(&f, &rb, [&q1, &q2], [&z, &fast], model, &mut out2).unwrap();
+        let extra: Vec<_> = out2.iter().filter(|v| !out.contains(v)).collect();
+        assert_eq!(extra.len(), 1, "{extra:?}");
+        assert_eq!(extra[0].family, Family::Speed { robot: 1 });
+        assert_eq!(extra[0].index, 0);
+        assert!((extra[0].value - (3.6 - 4.53 + 1.0)).abs() < 1e-12);
+        // S of GP12₁ at 168° > 170° − 5°.
+        let mut q = q1;
+        q[0] = 168f64.to_radians();
+        check_state(&f, &rb, [&q, &q2], [&z, &z], model, &mut out2).unwrap();
+        assert!(out2
+            .iter()
+            .any(|v| v.family == Family::JointUpper { robot: 0 } && v.index == 0));
+        // A non-finite state is an error, not a panic.
+        let bad = [f64::NAN; 6];
+        assert!(check_state(&f, &rb, [&bad, &q2], [&z, &z], model, &mut out2).is_err());
+    }
+}
+
+#[test]
+fn check_state_agrees_with_the_optimiser_rows() {
+    // Same rows from parry (check path) and from the closed form (optimiser path) on random
+    // in-limit states.
+    let f = Facility::raffaello();
+    let rb = robots(&f);
+    let c = Constraints::new(&f, &rb, CollisionModel::Capsules).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let z = [0.0; 6];
+    for _ in 0..100 {
+        let q: [[f64; 6]; 2] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| rng.gen_range(rb[i].limits.lower[j]..rb[i].limits.upper[j]))
+        });
+        let p: [[Point3<f64>; 7]; 2] =
+            std::array::from_fn(|i| gp12_kin::fk(&rb[i], &q[i]).unwrap().points);
+        let st = |i: usize| RobotState {
+            q: &q[i],
+            qdot: &z,
+            reach_margin: -1.0,
+            points: &p[i],
+        };
+        let mut a = vec![0.0; c.rows_per_sample()];
+        let mut b = vec![0.0; c.rows_per_sample()];
+        c.sample_values([st(0), st(1)], &mut a).unwrap();
+        c.sample_values_parry([st(0), st(1)], &mut b).unwrap();
+        for (r, (x, y)) in a.iter().zip(&b).enumerate() {
+            // Deep overlaps (robots through each other) are where EPA depth differs.
+            if *x < 0.2 {
+                assert!((x - y).abs() < 1e-6, "row {r}: {x} vs {y}");
+            }
+        }
+    }
+}
