@@ -4,11 +4,17 @@
 //! from a seeded ChaCha8 RNG within the datasheet limits, one call per iteration, so the
 //! reported time is per call. Run with
 //! `cargo bench -p gp12-kin --bench kin -- --warm-up-time 1 --measurement-time 3`.
+//!
+//! Two groups run the same benchmarks: `gp12` measures wall-clock time (criterion's
+//! default), `gp12_cpu` the calling thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), which is
+//! what to read on a shared, oversubscribed machine: it excludes the time the thread waits
+//! for a core.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use gp12_kin::nalgebra::{Isometry3, Vector3, Vector6};
 use gp12_kin::*;
 use rand::{Rng, SeedableRng};
@@ -68,10 +74,65 @@ fn fixture() -> Fixture {
     Fixture { robot, qs, poses, twists, jacobians, opw: gp12_opw(), opw_poses }
 }
 
-fn benches(c: &mut Criterion) {
+/// Thread CPU time in nanoseconds.
+struct ThreadCpu;
+
+fn thread_cpu_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+struct NsFormatter;
+
+impl ValueFormatter for NsFormatter {
+    fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
+        "ns (cpu)"
+    }
+    fn scale_throughputs(&self, _typical: f64, _t: &Throughput, _values: &mut [f64]) -> &'static str {
+        "ns (cpu)"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+impl Measurement for ThreadCpu {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, i: u64) -> u64 {
+        thread_cpu_ns().saturating_sub(i)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &NsFormatter
+    }
+}
+
+fn wall(c: &mut Criterion) {
+    run(c, "gp12");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpu>) {
+    run(c, "gp12_cpu");
+}
+
+fn run<M: Measurement>(c: &mut Criterion<M>, group: &str) {
     let f = fixture();
     let r = &f.robot;
-    let mut g = c.benchmark_group("gp12");
+    let mut g = c.benchmark_group(group);
     macro_rules! cycle {
         ($name:expr, |$i:ident| $body:expr) => {{
             let mut $i = 0usize;
@@ -104,5 +165,10 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(kin, benches);
-criterion_main!(kin);
+criterion_group!(kin_wall, wall);
+criterion_group! {
+    name = kin_cpu;
+    config = Criterion::default().with_measurement(ThreadCpu);
+    targets = cpu
+}
+criterion_main!(kin_wall, kin_cpu);

@@ -5,6 +5,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
+use crate::fastmath::sin_cos;
 use crate::{Fk, Gp12, Joints, KinError};
 
 /// A rotation matrix as its three columns.
@@ -50,12 +51,12 @@ pub(crate) struct Chain {
 /// Chain of eq. 2.1 in B: `T_B/J6 = T_B/J1(θ1) T_J1/J2(θ2) … T_J5/J6(θ6)`.
 #[inline(always)]
 pub(crate) fn chain(links: &[[f64; 3]; 6], q: &Joints) -> Chain {
-    let (s1, c1) = q[0].sin_cos();
-    let (s2, c2) = q[1].sin_cos();
-    let (s3, c3) = q[2].sin_cos();
-    let (s4, c4) = q[3].sin_cos();
-    let (s5, c5) = q[4].sin_cos();
-    let (s6, c6) = q[5].sin_cos();
+    let (s1, c1) = sin_cos(q[0]);
+    let (s2, c2) = sin_cos(q[1]);
+    let (s3, c3) = sin_cos(q[2]);
+    let (s4, c4) = sin_cos(q[3]);
+    let (s5, c5) = sin_cos(q[4]);
+    let (s6, c6) = sin_cos(q[5]);
     // R_B/J1 = R_z(θ1).
     let r1: Cols = [
         Vector3::new(c1, s1, 0.0),
@@ -107,14 +108,19 @@ pub(crate) fn fk(robot: &Gp12, q: &Joints) -> Result<Fk, KinError> {
         return Err(KinError::NonFiniteInput);
     }
     let ch = chain(&robot.links, q);
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(to_matrix(&ch.r[5])));
-    let t_b_j6 = Isometry3::from_parts(Translation3::from(ch.p[5]), rot);
-    let t_g_ee = robot.t_g_b * t_b_j6 * robot.t_j6_ee;
+    let r_g_b = robot.t_g_b.rotation.to_rotation_matrix().into_inner();
+    let o_g_b = robot.t_g_b.translation.vector;
     let mut points = [Point3::origin(); 7];
     for (dst, p) in points.iter_mut().zip(ch.p.iter()) {
-        *dst = robot.t_g_b * Point3::from(*p);
+        *dst = Point3::from(r_g_b * p + o_g_b);
     }
-    points[6] = Point3::from(t_g_ee.translation.vector);
+    // T_G/EE = T_G/B T_B/J6 T_J6/EE (eq. 2.2), composed as matrices, one quaternion at the end.
+    let r_g_j6 = r_g_b * to_matrix(&ch.r[5]);
+    let p_ee = points[5].coords + r_g_j6 * robot.t_j6_ee.translation.vector;
+    let r_g_ee = r_g_j6 * robot.t_j6_ee.rotation.to_rotation_matrix().into_inner();
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_g_ee));
+    let t_g_ee = Isometry3::from_parts(Translation3::from(p_ee), rot);
+    points[6] = Point3::from(p_ee);
     Ok(Fk { t_g_ee, points })
 }
 

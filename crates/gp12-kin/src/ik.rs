@@ -21,6 +21,7 @@ use core::f64::consts::{PI, TAU};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::chain::{isometry_finite, joints_finite, model_finite, post_ry, Cols};
+use crate::fastmath::{atan2, round, sin_cos};
 use crate::{Branch, Gp12, Ik, IkRequest, IkSolutions, Joints, KinError, Limits, Singularity, MAX_SOLUTIONS};
 
 /// Wrist singularity threshold on `|sin θ5|` (exactly: on `√(M01² + M02²)`).
@@ -76,7 +77,7 @@ impl C {
     }
     #[inline(always)]
     fn arg(self) -> f64 {
-        self.im.atan2(self.re)
+        atan2(self.im, self.re)
     }
 }
 
@@ -151,7 +152,7 @@ fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane 
     let rho = C::new(w.x, w.y).norm();
     let (q1, c1, s1, shoulder) = if rho < SHOULDER_SINGULAR_TOL {
         let q1 = if back { wrap(q1_hold + PI) } else { q1_hold };
-        let (s1, c1) = q1.sin_cos();
+        let (s1, c1) = sin_cos(q1);
         (q1, c1, s1, true)
     } else {
         let (c1, s1) = if back {
@@ -159,7 +160,7 @@ fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane 
         } else {
             (w.x / rho, w.y / rho)
         };
-        (s1.atan2(c1), c1, s1, false)
+        (atan2(s1, c1), c1, s1, false)
     };
     let r = w.x * c1 + w.y * s1;
     let p = C::new(w.z - g.l2z, r - g.l2x);
@@ -238,17 +239,17 @@ fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &Matrix3<f64>) -> [[f64; 3]; 3] {
 fn wrist(m: &[[f64; 3]; 3], plus: bool, q4_hold: f64) -> (f64, f64, f64, bool) {
     let sw = C::new(m[0][1], m[0][2]).norm();
     if sw < WRIST_SINGULAR_TOL {
-        let (s4, c4) = q4_hold.sin_cos();
+        let (s4, c4) = sin_cos(q4_hold);
         let n20 = s4 * m[1][0] + c4 * m[2][0];
         let n11 = c4 * m[1][1] - s4 * m[2][1];
         let n12 = c4 * m[1][2] - s4 * m[2][2];
-        return (q4_hold, n20.atan2(m[0][0]), n12.atan2(n11), true);
+        return (q4_hold, atan2(n20, m[0][0]), atan2(n12, n11), true);
     }
-    let q5 = sw.atan2(m[0][0]);
+    let q5 = atan2(sw, m[0][0]);
     if plus {
-        (m[1][0].atan2(m[2][0]), q5, m[0][1].atan2(-m[0][2]), false)
+        (atan2(m[1][0], m[2][0]), q5, atan2(m[0][1], -m[0][2]), false)
     } else {
-        ((-m[1][0]).atan2(-m[2][0]), -q5, (-m[0][1]).atan2(m[0][2]), false)
+        (atan2(-m[1][0], -m[2][0]), -q5, atan2(-m[0][1], m[0][2]), false)
     }
 }
 
@@ -268,20 +269,23 @@ fn wrap(x: f64) -> f64 {
 /// The turn `x + 2πk` nearest to `target`, ignoring limits.
 #[inline]
 fn nearest_turn_free(x: f64, target: f64) -> f64 {
-    x + TAU * ((target - x) / TAU).round()
+    x + TAU * round((target - x) / TAU)
 }
 
 /// The turn `x + 2πk` within `[lo, hi]` nearest to `target`, if any.
+///
+/// The distance to `target` is convex in k, so the answer is the unconstrained nearest turn
+/// clamped into the (contiguous) set of in-limit turns.
 #[inline]
 fn nearest_turn(x: f64, target: f64, lo: f64, hi: f64) -> Option<f64> {
-    let kmin = ((lo - LIMIT_TOL - x) / TAU).ceil();
-    let kmax = ((hi + LIMIT_TOL - x) / TAU).floor();
-    if kmin > kmax {
-        return None;
+    let (lo, hi) = (lo - LIMIT_TOL, hi + LIMIT_TOL);
+    let mut y = x + TAU * round((target - x) / TAU);
+    if y < lo {
+        y += TAU * ((lo - y) / TAU).ceil();
+    } else if y > hi {
+        y -= TAU * ((y - hi) / TAU).ceil();
     }
-    let k = ((target - x) / TAU).round().clamp(kmin, kmax);
-    let y = x + TAU * k;
-    (y >= lo - LIMIT_TOL && y <= hi + LIMIT_TOL).then_some(y)
+    (y >= lo && y <= hi).then_some(y)
 }
 
 /// All turns `x + 2πk` within `[lo, hi]`, ascending, at most 4.

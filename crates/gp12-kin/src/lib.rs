@@ -8,6 +8,7 @@ pub use nalgebra;
 use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Vector6};
 
 mod chain;
+mod fastmath;
 mod ik;
 mod velocity;
 

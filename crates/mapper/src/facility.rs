@@ -466,7 +466,7 @@ impl Facility {
                 north_y: -1.75,
             },
             lamp: Lamp {
-                position_m: [1.75, -1.50, 1.0],
+                position_m: [1.55, -1.50, 1.0],
                 beam: [0.0, 1.0, 0.0],
                 body_radius_m: 0.15,
                 body_length_m: 0.20,
@@ -841,8 +841,9 @@ fn comment_for(table: &str, key: &str) -> Option<&'static str> {
             "Assumption: link capsule radii J1-J2, J2-J3, J3-J4, J4-J5, J5-J6, J6-EE."
         }
         ("room", "") => "Table 2.5: room boundaries (usable height 2.12 m per the table).",
-        ("lamp", "") => "Assumption: lamp on a tripod near the north wall, in front of GP12_2,\n\
-             beaming horizontally south across the space between the robots.",
+        ("lamp", "") => "Assumption: lamp on a tripod near the north wall, 0.56 m in front of GP12_2\n\
+             (towards GP12_1), beaming horizontally south across the space between the robots;\n\
+             x3 = 0.6 puts the target straight in front of GP12_2.",
         ("lamp", "beam") => "Unit direction the light travels; the Sun seen by the target is -beam.",
         ("lamp", "body_length_m") => "Body cylinder extends this far behind the aperture.",
         ("lamp", "stand_radius_m") => "Tripod modelled as a vertical cylinder floor -> lamp.",

@@ -1030,7 +1030,8 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
     }
     let mut legs = Vec::with_capacity(records.len());
     let mut next = 0usize;
-    let mut traj_iter = [trajectories[0].drain(..), trajectories[1].drain(..)];
+    let [traj1, traj2] = trajectories;
+    let mut traj_iter = [traj1.into_iter(), traj2.into_iter()];
     for record in records {
         let [a, b] = record.sample_range;
         if a != next || b < a || b >= states[0].len() || b - a + 1 != record.samples {

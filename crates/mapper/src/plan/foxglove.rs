@@ -6,9 +6,9 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
 
 /// Schema name of the transforms.
-pub const FRAME_TRANSFORMS: &str = "foxglove.FrameTransforms";
+pub(super) const FRAME_TRANSFORMS: &str = "foxglove.FrameTransforms";
 /// Schema name of the scene updates.
-pub const SCENE_UPDATE: &str = "foxglove.SceneUpdate";
+pub(super) const SCENE_UPDATE: &str = "foxglove.SceneUpdate";
 
 fn time_schema() -> Value {
     json!({"type":"object","title":"time","properties":{
@@ -32,7 +32,7 @@ fn color_schema() -> Value {
 }
 
 /// JSON Schema of `foxglove.FrameTransforms`.
-pub fn frame_transforms_schema() -> String {
+pub(super) fn frame_transforms_schema() -> String {
     let transform = json!({"type":"object","title":"foxglove.FrameTransform","properties":{
         "timestamp":time_schema(),
         "parent_frame_id":{"type":"string"},
@@ -46,7 +46,7 @@ pub fn frame_transforms_schema() -> String {
 }
 
 /// JSON Schema of `foxglove.SceneUpdate` (cubes, spheres, cylinders, lines, texts).
-pub fn scene_update_schema() -> String {
+pub(super) fn scene_update_schema() -> String {
     let sized = |title: &str| {
         json!({"type":"object","title":title,"properties":{
             "pose":pose_schema(),"size":vec3_schema(),"color":color_schema()}})
@@ -89,7 +89,7 @@ pub fn scene_update_schema() -> String {
 }
 
 /// `{sec, nsec}` of integer nanoseconds.
-pub fn time(ns: u64) -> Value {
+pub(super) fn time(ns: u64) -> Value {
     json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
 }
 
@@ -102,23 +102,23 @@ fn quat(q: &UnitQuaternion<f64>) -> Value {
 }
 
 /// A Foxglove pose.
-pub fn pose(t: &Isometry3<f64>) -> Value {
+pub(super) fn pose(t: &Isometry3<f64>) -> Value {
     json!({"position": v3(&t.translation.vector), "orientation": quat(&t.rotation)})
 }
 
 /// A Foxglove colour.
-pub fn color(c: [f32; 4]) -> Value {
+pub(super) fn color(c: [f32; 4]) -> Value {
     json!({"r": c[0], "g": c[1], "b": c[2], "a": c[3]})
 }
 
 /// One `foxglove.FrameTransform`.
-pub fn transform(ns: u64, parent: &str, child: &str, t: &Isometry3<f64>) -> Value {
+pub(super) fn transform(ns: u64, parent: &str, child: &str, t: &Isometry3<f64>) -> Value {
     json!({"timestamp": time(ns), "parent_frame_id": parent, "child_frame_id": child,
         "translation": v3(&t.translation.vector), "rotation": quat(&t.rotation)})
 }
 
 /// A cylinder from `a` to `b` (Foxglove cylinders run along their local z).
-pub fn cylinder_between(a: &Point3<f64>, b: &Point3<f64>, diameter: f64, c: [f32; 4]) -> Value {
+pub(super) fn cylinder_between(a: &Point3<f64>, b: &Point3<f64>, diameter: f64, c: [f32; 4]) -> Value {
     let d = b - a;
     let len = d.norm();
     let rot = if len > 1e-12 {
@@ -136,7 +136,7 @@ pub fn cylinder_between(a: &Point3<f64>, b: &Point3<f64>, diameter: f64, c: [f32
 }
 
 /// A `SceneEntity` with no primitives yet.
-pub fn entity(ns: u64, frame_id: &str, id: &str, frame_locked: bool) -> Value {
+pub(super) fn entity(ns: u64, frame_id: &str, id: &str, frame_locked: bool) -> Value {
     json!({"timestamp": time(ns), "frame_id": frame_id, "id": id,
         "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": frame_locked, "metadata": [],
         "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": [],
