@@ -56,7 +56,9 @@ fn fixture() -> Fixture {
     let robot = Gp12::datasheet();
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     let qs: Vec<Joints> = (0..N)
-        .map(|_| core::array::from_fn(|i| rng.gen_range(robot.limits.lower[i]..=robot.limits.upper[i])))
+        .map(|_| {
+            core::array::from_fn(|i| rng.gen_range(robot.limits.lower[i]..=robot.limits.upper[i]))
+        })
         .collect();
     let poses: Vec<_> = qs.iter().map(|q| fk(&robot, q).unwrap().t_g_ee).collect();
     let twists = (0..N)
@@ -68,17 +70,31 @@ fn fixture() -> Fixture {
         .map(|t| {
             let t = t * Isometry3::rotation(Vector3::z() * PI);
             let (p, q) = (t.translation.vector, t.rotation.coords);
-            Pose::from_parts(DVec3::new(p.x, p.y, p.z), DQuat::from_xyzw(q.x, q.y, q.z, q.w))
+            Pose::from_parts(
+                DVec3::new(p.x, p.y, p.z),
+                DQuat::from_xyzw(q.x, q.y, q.z, q.w),
+            )
         })
         .collect();
-    Fixture { robot, qs, poses, twists, jacobians, opw: gp12_opw(), opw_poses }
+    Fixture {
+        robot,
+        qs,
+        poses,
+        twists,
+        jacobians,
+        opw: gp12_opw(),
+        opw_poses,
+    }
 }
 
 /// Thread CPU time in nanoseconds.
 struct ThreadCpu;
 
 fn thread_cpu_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
@@ -90,7 +106,12 @@ impl ValueFormatter for NsFormatter {
     fn scale_values(&self, _typical: f64, _values: &mut [f64]) -> &'static str {
         "ns (cpu)"
     }
-    fn scale_throughputs(&self, _typical: f64, _t: &Throughput, _values: &mut [f64]) -> &'static str {
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _t: &Throughput,
+        _values: &mut [f64],
+    ) -> &'static str {
         "ns (cpu)"
     }
     fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
@@ -138,7 +159,10 @@ fn run<M: Measurement>(c: &mut Criterion<M>, group: &str) {
             let mut $i = 0usize;
             g.bench_function($name, |b| {
                 b.iter(|| {
-                    $i = ($i + 1) % N;
+                    $i += 1;
+                    if $i == N {
+                        $i = 0;
+                    }
                     black_box($body)
                 })
             });
@@ -148,18 +172,34 @@ fn run<M: Measurement>(c: &mut Criterion<M>, group: &str) {
     cycle!("ik_continuous_no_previous", |i| ik(
         r,
         black_box(&f.poses[i]),
-        &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None }
+        &IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: None
+        }
     ));
     cycle!("ik_continuous_previous", |i| ik(
         r,
         black_box(&f.poses[i]),
-        &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(f.qs[i]) }
+        &IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: Some(f.qs[i])
+        }
     ));
-    cycle!("ik_nearest", |i| ik(r, black_box(&f.poses[i]), &IkRequest::Nearest { previous: f.qs[i] }));
+    cycle!("ik_nearest", |i| ik(
+        r,
+        black_box(&f.poses[i]),
+        &IkRequest::Nearest { previous: f.qs[i] }
+    ));
     cycle!("ik_all", |i| ik_all(r, black_box(&f.poses[i])));
     cycle!("jacobian", |i| jacobian(r, black_box(&f.qs[i])));
-    cycle!("ivk", |i| ivk(r, black_box(&f.qs[i]), black_box(&f.twists[i])));
-    cycle!("manipulability", |i| manipulability(black_box(&f.jacobians[i])));
+    cycle!("ivk", |i| ivk(
+        r,
+        black_box(&f.qs[i]),
+        black_box(&f.twists[i])
+    ));
+    cycle!("manipulability", |i| manipulability(black_box(
+        &f.jacobians[i]
+    )));
     cycle!("opw_forward", |i| f.opw.forward(black_box(&f.qs[i])));
     cycle!("opw_inverse", |i| f.opw.inverse(black_box(&f.opw_poses[i])));
     g.finish();

@@ -3,7 +3,9 @@
 //! Rotations are kept as three column vectors and multiplied on the right by the sparse
 //! elementary rotations, which is what makes FK and the Jacobian a few dozen flops.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix6, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
 
 use crate::fastmath::sin_cos;
 use crate::{Fk, Gp12, Joints, KinError};
@@ -86,19 +88,27 @@ pub(crate) fn mul(r: &Cols, l: &[f64; 3]) -> Vector3<f64> {
     r[0] * l[0] + r[1] * l[1] + r[2] * l[2]
 }
 
+/// True when every value is finite: `x·0` is 0 for finite x and NaN otherwise, so one
+/// branch-free sum answers for the whole slice (and cannot overflow).
 #[inline(always)]
-pub(crate) fn joints_finite(q: &Joints) -> bool {
-    q.iter().all(|x| x.is_finite())
+pub(crate) fn all_finite(xs: &[f64]) -> bool {
+    xs.iter().fold(0.0, |acc, x| acc + x * 0.0) == 0.0
 }
 
+#[inline(always)]
+pub(crate) fn joints_finite(q: &Joints) -> bool {
+    all_finite(q)
+}
+
+#[inline(always)]
 pub(crate) fn isometry_finite(t: &Isometry3<f64>) -> bool {
-    t.translation.vector.iter().all(|x| x.is_finite())
-        && t.rotation.coords.iter().all(|x| x.is_finite())
+    all_finite(t.translation.vector.as_slice()) && all_finite(t.rotation.coords.as_slice())
 }
 
 /// Checks the model's constant poses and offsets.
+#[inline(always)]
 pub(crate) fn model_finite(robot: &Gp12) -> bool {
-    robot.links.iter().flatten().all(|x| x.is_finite())
+    all_finite(robot.links.as_flattened())
         && isometry_finite(&robot.t_g_b)
         && isometry_finite(&robot.t_j6_ee)
 }
@@ -142,9 +152,9 @@ pub(crate) fn jacobian(robot: &Gp12, q: &Joints) -> Result<Matrix6<f64>, KinErro
     ];
     let r_g_b = robot.t_g_b.rotation.to_rotation_matrix();
     let mut j = Matrix6::zeros();
-    for i in 0..6 {
-        let v = w[i].cross(&(p_ee - ch.p[i]));
-        let wg = r_g_b * w[i];
+    for (i, (wi, pi)) in w.iter().zip(ch.p.iter()).enumerate() {
+        let v = wi.cross(&(p_ee - pi));
+        let wg = r_g_b * wi;
         let vg = r_g_b * v;
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&wg);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&vg);

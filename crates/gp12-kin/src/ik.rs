@@ -22,7 +22,9 @@ use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::chain::{isometry_finite, joints_finite, model_finite, post_ry, Cols};
 use crate::fastmath::{atan2, round, sin_cos};
-use crate::{Branch, Gp12, Ik, IkRequest, IkSolutions, Joints, KinError, Limits, Singularity, MAX_SOLUTIONS};
+use crate::{
+    Branch, Gp12, Ik, IkRequest, IkSolutions, Joints, KinError, Limits, Singularity, MAX_SOLUTIONS,
+};
 
 /// Wrist singularity threshold on `|sin θ5|` (exactly: on `√(M01² + M02²)`).
 ///
@@ -56,7 +58,10 @@ impl C {
     }
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        Self::new(self.re * o.re - self.im * o.im, self.re * o.im + self.im * o.re)
+        Self::new(
+            self.re * o.re - self.im * o.im,
+            self.re * o.im + self.im * o.re,
+        )
     }
     #[inline(always)]
     fn conj(self) -> Self {
@@ -89,11 +94,17 @@ struct Geom {
     l2z: f64,
     u: C,
     cf: C,
-    a: f64,
-    c: f64,
     /// `e^{−iω}`.
     e_mw: C,
     l6x: f64,
+    /// `a² + c²`.
+    a2_c2: f64,
+    /// `1 / (2ac)`.
+    inv_2ac: f64,
+    /// Maximum reach `a + c` (stretched elbow), m.
+    d_max: f64,
+    /// Minimum reach `|a − c|` (folded elbow), m.
+    d_min: f64,
 }
 
 impl Geom {
@@ -119,17 +130,23 @@ impl Geom {
             l2z: l2[2],
             u,
             cf,
-            a,
-            c,
             e_mw: e_w.conj(),
             l6x: l6[0],
+            a2_c2: a * a + c * c,
+            inv_2ac: 1.0 / (2.0 * a * c),
+            d_max: a + c,
+            d_min: (a - c).abs(),
         })
     }
-    fn d_max(&self) -> f64 {
-        self.a + self.c
-    }
-    fn d_min(&self) -> f64 {
-        (self.a - self.c).abs()
+    /// The geometry of `links`; the datasheet links (the common case) are derived once.
+    #[inline]
+    fn of(links: &[[f64; 3]; 6]) -> Result<Self, KinError> {
+        static DATASHEET: std::sync::OnceLock<Result<Geom, KinError>> = std::sync::OnceLock::new();
+        if *links == crate::LINKS {
+            *DATASHEET.get_or_init(|| Geom::new(&crate::LINKS))
+        } else {
+            Self::new(links)
+        }
     }
 }
 
@@ -147,27 +164,29 @@ struct ArmPlane {
     shoulder: bool,
 }
 
+#[inline]
 fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane {
     let w = wc - g.l1;
     let rho = C::new(w.x, w.y).norm();
-    let (q1, c1, s1, shoulder) = if rho < SHOULDER_SINGULAR_TOL {
+    let (q1, c1, s1, r, shoulder) = if rho < SHOULDER_SINGULAR_TOL {
         let q1 = if back { wrap(q1_hold + PI) } else { q1_hold };
         let (s1, c1) = sin_cos(q1);
-        (q1, c1, s1, true)
+        (q1, c1, s1, w.x * c1 + w.y * s1, true)
     } else {
-        let (c1, s1) = if back {
-            (-w.x / rho, -w.y / rho)
+        let inv = if back { -1.0 / rho } else { 1.0 / rho };
+        let (c1, s1) = (w.x * inv, w.y * inv);
+        let q1 = if back {
+            atan2(-w.y, -w.x)
         } else {
-            (w.x / rho, w.y / rho)
+            atan2(w.y, w.x)
         };
-        (atan2(s1, c1), c1, s1, false)
+        (q1, c1, s1, if back { -rho } else { rho }, false)
     };
-    let r = w.x * c1 + w.y * s1;
     let p = C::new(w.z - g.l2z, r - g.l2x);
     let d = p.norm();
     let d2 = p.re * p.re + p.im * p.im;
-    let k = (d2 - g.a * g.a - g.c * g.c) / (2.0 * g.a * g.c);
-    let margin = (d - g.d_max()).max(g.d_min() - d);
+    let k = (d2 - g.a2_c2) * g.inv_2ac;
+    let margin = (d - g.d_max).max(g.d_min - d);
     ArmPlane {
         q1,
         c1,
@@ -196,8 +215,13 @@ struct Elbow {
     straight: bool,
 }
 
+#[inline]
 fn elbow(g: &Geom, arm: &ArmPlane, up: bool) -> Elbow {
-    let k = if arm.k.is_nan() { 1.0 } else { arm.k.clamp(-1.0, 1.0) };
+    let k = if arm.k.is_nan() {
+        1.0
+    } else {
+        arm.k.clamp(-1.0, 1.0)
+    };
     let sq = ((1.0 - k) * (1.0 + k)).max(0.0).sqrt();
     let e_t3w = C::new(k, if up { -sq } else { sq });
     let e_t3 = e_t3w.mul(g.e_mw);
@@ -205,7 +229,8 @@ fn elbow(g: &Geom, arm: &ArmPlane, up: bool) -> Elbow {
     let w = arm.p.mul(dd.conj());
     let n = w.norm();
     let e_t2 = if n > 0.0 && n.is_finite() {
-        C::new(w.re / n, w.im / n)
+        let inv = 1.0 / n;
+        C::new(w.re * inv, w.im * inv)
     } else {
         C::new(1.0, 0.0)
     };
@@ -218,6 +243,7 @@ fn elbow(g: &Geom, arm: &ArmPlane, up: bool) -> Elbow {
 }
 
 /// `M = R_B/J3ᵀ R_B/J6 R_J5/J6` as rows.
+#[inline]
 fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &Matrix3<f64>) -> [[f64; 3]; 3] {
     let r1: Cols = [
         Vector3::new(arm.c1, arm.s1, 0.0),
@@ -225,7 +251,11 @@ fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &Matrix3<f64>) -> [[f64; 3]; 3] {
         Vector3::z(),
     ];
     let r3 = post_ry(&r1, el.e_phi.re, el.e_phi.im);
-    let cols = [r.column(2).into_owned(), -r.column(1).into_owned(), r.column(0).into_owned()];
+    let cols = [
+        r.column(2).into_owned(),
+        -r.column(1).into_owned(),
+        r.column(0).into_owned(),
+    ];
     let mut m = [[0.0; 3]; 3];
     for (i, row) in m.iter_mut().enumerate() {
         for (j, v) in row.iter_mut().enumerate() {
@@ -236,6 +266,7 @@ fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 /// `(θ4, θ5, θ6, singular)` of one wrist branch; `q4_hold` is used at the singularity.
+#[inline]
 fn wrist(m: &[[f64; 3]; 3], plus: bool, q4_hold: f64) -> (f64, f64, f64, bool) {
     let sw = C::new(m[0][1], m[0][2]).norm();
     if sw < WRIST_SINGULAR_TOL {
@@ -249,7 +280,12 @@ fn wrist(m: &[[f64; 3]; 3], plus: bool, q4_hold: f64) -> (f64, f64, f64, bool) {
     if plus {
         (atan2(m[1][0], m[2][0]), q5, atan2(m[0][1], -m[0][2]), false)
     } else {
-        (atan2(-m[1][0], -m[2][0]), -q5, atan2(-m[0][1], m[0][2]), false)
+        (
+            atan2(-m[1][0], -m[2][0]),
+            -q5,
+            atan2(-m[0][1], m[0][2]),
+            false,
+        )
     }
 }
 
@@ -317,8 +353,14 @@ impl Limits {
 
 /// Flange pose in B, `T_B/J6 = T_G/B⁻¹ T_G/EE T_J6/EE⁻¹`, as `(R_B/J6, ᴮp_J6)`.
 fn flange_in_base(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-    let t = robot.t_g_b.inv_mul(&(t_g_ee * robot.t_j6_ee.inverse()));
-    (t.rotation.to_rotation_matrix().into_inner(), t.translation.vector)
+    // Rotation: one quaternion product chain, one conversion. Position:
+    // ᴮp_J6 = R_B/G (ᴳp_EE − ᴳp_B) − R_B/J6 ᴶ⁶p_EE.
+    let q_b_g = robot.t_g_b.rotation.inverse();
+    let q = q_b_g * t_g_ee.rotation * robot.t_j6_ee.rotation.inverse();
+    let r = q.to_rotation_matrix().into_inner();
+    let p = q_b_g * (t_g_ee.translation.vector - robot.t_g_b.translation.vector)
+        - r * robot.t_j6_ee.translation.vector;
+    (r, p)
 }
 
 /// Validated inputs of every IK mode.
@@ -332,7 +374,7 @@ fn problem(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> Result<Problem, KinError> {
     if !isometry_finite(t_g_ee) || !model_finite(robot) {
         return Err(KinError::NonFiniteInput);
     }
-    let g = Geom::new(&robot.links)?;
+    let g = Geom::of(&robot.links)?;
     let (r, p) = flange_in_base(robot, t_g_ee);
     // Flange z axis = R_B/J5 x: WC = p_J6 − l6x · z_flange.
     let wc = p - r.column(2) * g.l6x;

@@ -1,6 +1,4 @@
-//! Exact, allocation-free kinematics of the Yaskawa MOTOMAN GP12.
-//!
-//! (Interface fixed by the workspace lead; bodies are being written in this session.)
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
 pub use nalgebra;
@@ -52,7 +50,14 @@ impl Limits {
     pub fn datasheet() -> Self {
         let d = f64::to_radians;
         Self {
-            lower: [d(-170.0), d(-90.0), d(-85.0), d(-200.0), d(-150.0), d(-455.0)],
+            lower: [
+                d(-170.0),
+                d(-90.0),
+                d(-85.0),
+                d(-200.0),
+                d(-150.0),
+                d(-455.0),
+            ],
             upper: [d(170.0), d(155.0), d(150.0), d(200.0), d(150.0), d(455.0)],
             speed: [d(260.0), d(230.0), d(260.0), d(470.0), d(470.0), d(700.0)],
         }
@@ -141,9 +146,9 @@ impl core::fmt::Display for KinError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             KinError::NonFiniteInput => f.write_str("non-finite input"),
-            KinError::UnsupportedGeometry => {
-                f.write_str("link offsets do not have the GP12 structure required by the closed-form IK")
-            }
+            KinError::UnsupportedGeometry => f.write_str(
+                "link offsets do not have the GP12 structure required by the closed-form IK",
+            ),
             KinError::Overflow => f.write_str("numerical overflow"),
         }
     }
@@ -192,7 +197,8 @@ pub enum Singularity {
 pub struct Ik {
     /// Joint solution (the stretched limit configuration when unreachable).
     pub q: Joints,
-    /// Signed reach margin, m: distance of the wrist centre beyond maximum reach (< 0 reachable).
+    /// Signed reach margin, m: distance of the wrist centre beyond maximum reach (< 0
+    /// reachable); exact definition (including the inner shell) in [`ik`].
     pub reach_margin: f64,
     /// Singularity met, if any.
     pub singular: Option<Singularity>,
@@ -248,31 +254,119 @@ pub struct Ivk {
 }
 
 /// Forward kinematics (eq. 2.1–2.2).
+///
+/// # Behavior
+/// `T_G/EE = T_G/B · T_B/J1(θ1) … T_J5/J6(θ6) · T_J6/EE`, with the axes z, y, −y, −x, −y, −x of
+/// Table 2.1 and `R_J5/J6` on the last joint. `points` are the J1..J6 origins and the EE point,
+/// in G, metres (J5 is the wrist centre). Any joint value is accepted (no limit check).
+///
+/// # Errors
+/// [`KinError::NonFiniteInput`] if `q` or the model contains NaN/∞.
+///
+/// # Performance
+/// No heap allocation; see the crate README for the measured time.
 pub fn fk(robot: &Gp12, q: &Joints) -> Result<Fk, KinError> {
     chain::fk(robot, q)
 }
 
-/// One IK solution (sec. 2.1.3).
+/// One IK solution (sec. 2.1.3), closed form.
+///
+/// # Behavior
+/// `t_g_ee` is the wanted EE pose in G. The tool and base are removed first, then the wrist
+/// centre `WC = p_J6 − l6x·z_J6` fixes θ1..θ3 and `R_B/J3ᵀ R_B/J6` fixes θ4..θ6.
+///
+/// * [`IkRequest::Continuous`] — the thesis branch for trajectories: front (θ1 = azimuth of
+///   WC), elbow-up, B+ (θ5 ∈ [0, π]) or B− (θ5 ∈ [−π, 0]) as chosen. θ1..θ3 and θ5 are
+///   principal values. With `previous`, θ4 and θ6 take the 2π turn nearest the previous
+///   value within the limits (the nearest turn overall if no turn is within limits); without
+///   it θ4 ∈ (−π, π] and θ6 ∈ (−2π, 0] ("T−"). Limits are otherwise not enforced: check
+///   with [`Limits::contains`].
+/// * [`IkRequest::Nearest`] — among the [`ik_all`] solutions the one nearest `previous` in
+///   Euclidean joint distance `Σ (qᵢ − previousᵢ)²` (unweighted, rad). If no exact in-limit
+///   solution exists, the nearest exact solution ignoring limits, else (unreachable) the
+///   nearest stretched configuration; check with [`Limits::contains`] and `reach_margin`.
+///
+/// Singularities: at the wrist singularity (`|sin θ5|` < [`WRIST_SINGULAR_TOL`]) θ4 keeps
+/// `previous[3]` (0 without one) and θ6 absorbs θ4 + θ6; at the shoulder singularity (WC
+/// within [`SHOULDER_SINGULAR_TOL`] of the S axis) θ1 keeps `previous[0]` (0 without one).
+/// `singular` reports it (`Shoulder` if both).
+///
+/// Reach: `reach_margin = max(d − d_max, d_min − d)` for the returned arm branch, where d is
+/// the J2–WC distance, `d_max = |l3| + |l4 + l5|` = 1.284522 m (stretched elbow) and
+/// `d_min = ||l4 + l5| − |l3||` = 0.056522 m (folded elbow). It is the signed distance of WC
+/// outside the reachable shell: negative when reachable, and equal to `d − d_max` whenever
+/// d ≥ 0.6705 m, i.e. for every practical pose. For an unreachable WC the elbow is stretched
+/// (folded when too close) with the arm pointing at WC, and the orientation is still met —
+/// never NaN.
+///
+/// # Errors
+/// [`KinError::NonFiniteInput`] for NaN/∞ in the pose, `previous` or the model;
+/// [`KinError::UnsupportedGeometry`] if `links` lost the GP12 structure.
+///
+/// # Performance
+/// No heap allocation. Continuous: one closed-form branch; Nearest: the 8 branches.
 pub fn ik(robot: &Gp12, t_g_ee: &Isometry3<f64>, req: &IkRequest) -> Result<Ik, KinError> {
     ik::ik(robot, t_g_ee, req)
 }
 
 /// All in-limit IK solutions.
+///
+/// # Behavior
+/// Every exact solution within the limits (inclusive, [`LIMIT_TOL`]): 2 shoulder (front/back)
+/// × 2 elbow × 2 wrist (B±) branches, each repeated for every 2π turn of every joint that
+/// stays within its limits (R: up to 2, T: up to 3 with the GP12 ranges), so at most 48 ≤
+/// [`MAX_SOLUTIONS`] for the three GP12 models (5–36, mean ≈ 12, on random reachable poses).
+/// Coincident branches are emitted once (stretched elbow; B± at the wrist singularity, where
+/// θ4 = 0 is the representative; at the shoulder singularity θ1 = 0 / π). Order: front then
+/// back, elbow-up then down, B+ then B−, then ascending turns. An unreachable pose gives an
+/// empty set; `reach_margin` is the smallest margin of the two shoulder branches (see
+/// [`ik`]). With custom limits wider than the GP12's the set is truncated at
+/// [`MAX_SOLUTIONS`].
+///
+/// # Errors
+/// As [`ik`].
 pub fn ik_all(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> Result<IkSolutions, KinError> {
     ik::ik_all(robot, t_g_ee)
 }
 
 /// Geometric Jacobian in G at the EE point, rows `[ω; v]` (eq. 2.12–2.13).
+///
+/// # Behavior
+/// Column i is `[ω_si; ω_si × (q_EE − q_i)]`: the unit axis of joint i in G (angular rows
+/// first) and the velocity of the EE point (the tool point, `T_J6/EE` translation) in G per
+/// unit θ̇i. So `[ω; v] = J θ̇` with ω the EE angular velocity and v the EE point velocity,
+/// both in G.
+///
+/// # Errors
+/// [`KinError::NonFiniteInput`] for NaN/∞ in `q` or the model.
 pub fn jacobian(robot: &Gp12, q: &Joints) -> Result<Matrix6<f64>, KinError> {
     chain::jacobian(robot, q)
 }
 
 /// Inverse velocity kinematics (eq. 2.10): joint rates for the EE twist `[ω; v]` in G.
+///
+/// # Behavior
+/// Solves `J θ̇ = ν` ([`jacobian`] conventions) through the SVD of J: exactly when its
+/// smallest singular value is at least [`IVK_SIGMA_THRESHOLD`], otherwise by damped least
+/// squares with the damping of [`IVK_DAMPING_MAX`], and then `damped = true`.
+///
+/// # Errors
+/// [`KinError::NonFiniteInput`] for NaN/∞ inputs; [`KinError::Overflow`] if a finite but
+/// absurdly large twist overflows.
+///
+/// # Performance
+/// No heap allocation (fixed-size SVD).
 pub fn ivk(robot: &Gp12, q: &Joints, twist: &Vector6<f64>) -> Result<Ivk, KinError> {
     velocity::ivk(robot, q, twist)
 }
 
 /// Manipulability indices of a Jacobian (eq. 2.14).
+///
+/// # Behavior
+/// For `A_ω = J_ω J_ωᵀ` (rows 0..3 of `j`) and `A_v = J_v J_vᵀ` (rows 3..6): eigenvalues by
+/// cyclic Jacobi rotations, clamped at 0; `μ1 = √(λmax/λmin)`, `μ2 = λmax/λmin`,
+/// `μ3 = √(λ1 λ2 λ3)`. When λmin = 0 (rank-deficient block) μ1 = μ2 = +∞; a block with a
+/// non-finite entry gives `[+∞, +∞, 0]` (the worst values). Never NaN.
 pub fn manipulability(j: &Matrix6<f64>) -> Manipulability {
     velocity::manipulability(j)
 }

@@ -5,17 +5,21 @@ use nalgebra::{Matrix3, Matrix6, Vector6};
 use crate::chain::joints_finite;
 use crate::{Gp12, Ivk, Joints, KinError, Manipulability};
 
-/// Smallest singular value of `J` below which [`ivk`](crate::ivk) switches to damped least
-/// squares. `J` mixes units (rows ω: 1, rows v: m), so this is a number in "rad/rad and m/rad";
-/// on the GP12 it is reached within about 0.5° of the wrist singularity (θ5 = 0) and within a
-/// few millimetres of the stretched elbow.
-pub const IVK_SIGMA_THRESHOLD: f64 = 1e-2;
+/// Smallest singular value ε of `J` below which [`ivk`](crate::ivk) switches to damped least
+/// squares.
+///
+/// `J` mixes units (ω rows are rad/s per rad/s, v rows m/s per rad/s), so this is a plain
+/// number. On the GP12, σ_min ≈ 0.43·|θ5| near the wrist singularity and ≈ 0.25·|Δθ3| near the
+/// stretched elbow, so ε = 5e-3 is reached within about 0.7° of θ5 = 0 and about 1.1° of the
+/// stretched elbow; the median σ_min over random in-limit configurations is about 0.14.
+pub const IVK_SIGMA_THRESHOLD: f64 = 5e-3;
 
 /// Maximum damping factor λ_max of the damped least-squares fallback.
 ///
-/// The damping grows smoothly as the smallest singular value σ_min drops below
+/// The damping grows smoothly from 0 as the smallest singular value σ_min drops below
 /// [`IVK_SIGMA_THRESHOLD`] ε: `λ² = λ_max² (1 − (σ_min/ε)²)`, and
-/// `θ̇ = Σᵢ σᵢ / (σᵢ² + λ²) vᵢ uᵢᵀ ν` (Maciejewski–Klein / Nakamura).
+/// `θ̇ = Σᵢ σᵢ / (σᵢ² + λ²) vᵢ uᵢᵀ ν` (variable-damping DLS, Nakamura–Hanafusa). At the
+/// singularity itself the gain along the lost direction is at most `1/(2λ_max)` = 50.
 pub const IVK_DAMPING_MAX: f64 = 1e-2;
 
 pub(crate) fn ivk(robot: &Gp12, q: &Joints, twist: &Vector6<f64>) -> Result<Ivk, KinError> {
@@ -40,7 +44,11 @@ pub(crate) fn ivk(robot: &Gp12, q: &Joints, twist: &Vector6<f64>) -> Result<Ivk,
     let mut y = Vector6::zeros();
     for i in 0..6 {
         let den = s[i] * s[i] + lambda2;
-        y[i] = if den > 0.0 { s[i] / den * ut_nu[i] } else { 0.0 };
+        y[i] = if den > 0.0 {
+            s[i] / den * ut_nu[i]
+        } else {
+            0.0
+        };
     }
     let x = v_t.transpose() * y;
     let mut qdot = [0.0; 6];

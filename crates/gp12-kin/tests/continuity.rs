@@ -36,21 +36,37 @@ fn smooth_paths_give_smooth_joints() {
         };
         let n = 400;
         // Start on the continuous branch itself (q0 may be a back or elbow-down solution).
-        let mut prev = ik(&robot, &pose(0.0), &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(q0) })
-            .unwrap()
-            .q;
+        let mut prev = ik(
+            &robot,
+            &pose(0.0),
+            &IkRequest::Continuous {
+                branch: Branch::BPlusTMinus,
+                previous: Some(q0),
+            },
+        )
+        .unwrap()
+        .q;
         let mut ok = true;
         let mut steps = Vec::new();
         for k in 1..=n {
             let (ta, tb) = ((k - 1) as f64 / n as f64, k as f64 / n as f64);
-            let s = ik(&robot, &pose(tb), &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(prev) })
-                .unwrap();
+            let s = ik(
+                &robot,
+                &pose(tb),
+                &IkRequest::Continuous {
+                    branch: Branch::BPlusTMinus,
+                    previous: Some(prev),
+                },
+            )
+            .unwrap();
             let j = jacobian(&robot, &prev).unwrap();
             if s.reach_margin > -0.02 || j.svd(false, false).singular_values.min() < 0.03 {
                 ok = false; // left the regular workspace: not a test of continuity
                 break;
             }
-            let pred = ivk(&robot, &prev, &twist_between(&pose(ta), &pose(tb))).unwrap().qdot;
+            let pred = ivk(&robot, &prev, &twist_between(&pose(ta), &pose(tb)))
+                .unwrap()
+                .qdot;
             let unwrapped: Joints = core::array::from_fn(|i| prev[i] + pred[i]);
             if !robot.limits.contains(&unwrapped) {
                 ok = false; // the path runs into a joint limit (R or T then wraps by 2π)
@@ -89,14 +105,26 @@ fn t_unwraps_past_pi_and_stops_at_its_limit_turn() {
     for k in 1..=n {
         let a = total * k as f64 / n as f64;
         let t = start * Isometry3::rotation(Vector3::z() * a);
-        let s = ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(prev) })
-            .unwrap();
-        for i in 0..5 {
-            assert!((s.q[i] - q0[i]).abs() < 1e-9, "joint {i} moved");
+        let s = ik(
+            &robot,
+            &t,
+            &IkRequest::Continuous {
+                branch: Branch::BPlusTMinus,
+                previous: Some(prev),
+            },
+        )
+        .unwrap();
+        for (i, (a, b)) in s.q.iter().zip(&q0).take(5).enumerate() {
+            assert!((a - b).abs() < 1e-9, "joint {i} moved");
         }
         // z_flange = −(T axis), so a positive spin about z_flange is a negative T step.
         let step = total / n as f64;
-        assert!((s.q[5] - prev[5] + step).abs() < 1e-9, "{} -> {}", prev[5], s.q[5]);
+        assert!(
+            (s.q[5] - prev[5] + step).abs() < 1e-9,
+            "{} -> {}",
+            prev[5],
+            s.q[5]
+        );
         prev = s.q;
     }
     assert!((prev[5] - (q0[5] - total)).abs() < 1e-9);
@@ -104,8 +132,15 @@ fn t_unwraps_past_pi_and_stops_at_its_limit_turn() {
     // Going on would leave the ±455° range: the in-limit turn nearest previous is taken,
     // which is the documented (and only possible) 2π jump.
     let t = start * Isometry3::rotation(Vector3::z() * (total + 1.0));
-    let s = ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(prev) })
-        .unwrap();
+    let s = ik(
+        &robot,
+        &t,
+        &IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: Some(prev),
+        },
+    )
+    .unwrap();
     assert!(s.q[5] >= robot.limits.lower[5]);
     assert!((s.q[5] - (prev[5] - 1.0 + std::f64::consts::TAU)).abs() < 1e-9);
 }
@@ -119,8 +154,15 @@ fn passing_through_the_wrist_singularity_keeps_r() {
     for k in -10i32..=10 {
         let q = [0.1, 0.2, 0.1, 0.6, 0.002 * k as f64, -0.3];
         let t = fk(&robot, &q).unwrap().t_g_ee;
-        let s = ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(prev) })
-            .unwrap();
+        let s = ik(
+            &robot,
+            &t,
+            &IkRequest::Continuous {
+                branch: Branch::BPlusTMinus,
+                previous: Some(prev),
+            },
+        )
+        .unwrap();
         assert!(s.q.iter().all(|x| x.is_finite()));
         let (dp, dr) = pose_err(&fk(&robot, &s.q).unwrap().t_g_ee, &t);
         assert!(dp < 1e-9 && dr < 1e-9);

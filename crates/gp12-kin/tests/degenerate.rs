@@ -6,7 +6,10 @@ use common::*;
 use gp12_kin::nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use gp12_kin::*;
 
-const CONT: IkRequest = IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None };
+const CONT: IkRequest = IkRequest::Continuous {
+    branch: Branch::BPlusTMinus,
+    previous: None,
+};
 
 fn d_max() -> f64 {
     0.614 + (0.64f64 * 0.64 + 0.2 * 0.2).sqrt()
@@ -32,8 +35,13 @@ fn beyond_reach_gives_the_stretched_arm_pointing_at_the_target() {
     let mut rng = rng(81);
     for _ in 0..2_000 {
         let rot = random_rotation(&mut rng);
-        let dir = Vector3::new(rand::Rng::gen_range(&mut rng, -1.0..1.0), rand::Rng::gen_range(&mut rng, -1.0..1.0), rand::Rng::gen_range(&mut rng, -1.0..1.0));
-        let wc = Vector3::new(0.0, 0.0, 0.45) + dir.normalize() * rand::Rng::gen_range(&mut rng, 1.5..5.0);
+        let dir = Vector3::new(
+            rand::Rng::gen_range(&mut rng, -1.0..1.0),
+            rand::Rng::gen_range(&mut rng, -1.0..1.0),
+            rand::Rng::gen_range(&mut rng, -1.0..1.0),
+        );
+        let wc = Vector3::new(0.0, 0.0, 0.45)
+            + dir.normalize() * rand::Rng::gen_range(&mut rng, 1.5..5.0);
         let t = pose_with_wc(wc, rot);
         let s = ik(&robot, &t, &CONT).unwrap();
         assert!(finite(&s.q));
@@ -47,7 +55,11 @@ fn beyond_reach_gives_the_stretched_arm_pointing_at_the_target() {
         assert!((s.q[2] - q3s).abs() < 1e-7, "{}", s.q[2]);
         let reached = f.points[4].coords;
         let expect = j2 + (wc - j2).normalize() * d_max();
-        assert!((reached - expect).norm() < 1e-9, "{}", (reached - expect).norm());
+        assert!(
+            (reached - expect).norm() < 1e-9,
+            "{}",
+            (reached - expect).norm()
+        );
         // The orientation is still met.
         let (_, dr) = pose_err(&f.t_g_ee, &t);
         assert!(dr < 1e-9);
@@ -69,7 +81,11 @@ fn inside_minimum_reach_has_a_positive_margin() {
     let t = pose_with_wc(wc, UnitQuaternion::identity());
     let s = ik(&robot, &t, &CONT).unwrap();
     assert!(finite(&s.q));
-    assert!((s.reach_margin - (d_min() - 0.01)).abs() < 1e-12, "{}", s.reach_margin);
+    assert!(
+        (s.reach_margin - (d_min() - 0.01)).abs() < 1e-12,
+        "{}",
+        s.reach_margin
+    );
     // The back arm reaches it (|J2' → WC| = 0.31 m): ik_all's margin is the best branch's.
     let all = ik_all(&robot, &t).unwrap();
     assert!(all.reach_margin < 0.0);
@@ -86,13 +102,28 @@ fn wrist_centre_exactly_on_the_s_axis() {
     let rot = UnitQuaternion::from_euler_angles(0.4, 0.5, 0.6);
     let t = pose_with_wc(wc, rot);
     for prev in [None, Some([0.8, 0.0, 0.0, 0.0, 0.0, 0.0])] {
-        let s = ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: prev }).unwrap();
+        let s = ik(
+            &robot,
+            &t,
+            &IkRequest::Continuous {
+                branch: Branch::BPlusTMinus,
+                previous: prev,
+            },
+        )
+        .unwrap();
         assert_eq!(s.singular, Some(Singularity::Shoulder));
         assert_eq!(s.q[0], prev.map_or(0.0, |p| p[0]));
         let (dp, dr) = pose_err(&fk(&robot, &s.q).unwrap().t_g_ee, &t);
         assert!(dp < 1e-9 && dr < 1e-9, "{dp:e} {dr:e}");
     }
-    let n = ik(&robot, &t, &IkRequest::Nearest { previous: [-0.7, 0.0, 0.0, 0.0, 0.3, 0.0] }).unwrap();
+    let n = ik(
+        &robot,
+        &t,
+        &IkRequest::Nearest {
+            previous: [-0.7, 0.0, 0.0, 0.0, 0.3, 0.0],
+        },
+    )
+    .unwrap();
     assert_eq!(n.singular, Some(Singularity::Shoulder));
     assert_eq!(n.q[0], -0.7);
     let all = ik_all(&robot, &t).unwrap();
@@ -112,13 +143,23 @@ fn wrist_singular_pose_keeps_previous_r() {
     for prev4 in [-2.0, 0.0, 1.5, 3.3] {
         let prev = [0.3, 0.4, 0.2, prev4, 0.1, 0.0];
         for branch in [Branch::BPlusTMinus, Branch::BMinus] {
-            let s = ik(&robot, &t, &IkRequest::Continuous { branch, previous: Some(prev) }).unwrap();
+            let s = ik(
+                &robot,
+                &t,
+                &IkRequest::Continuous {
+                    branch,
+                    previous: Some(prev),
+                },
+            )
+            .unwrap();
             assert_eq!(s.singular, Some(Singularity::Wrist));
             assert_eq!(s.q[3], prev4);
             assert!(s.q[4].abs() < 1e-9);
             // θ4 + θ6 is what the pose fixes.
             let sum = s.q[3] + s.q[5] - (q[3] + q[5]);
-            assert!((sum - std::f64::consts::TAU * (sum / std::f64::consts::TAU).round()).abs() < 1e-9);
+            assert!(
+                (sum - std::f64::consts::TAU * (sum / std::f64::consts::TAU).round()).abs() < 1e-9
+            );
             let (dp, dr) = pose_err(&fk(&robot, &s.q).unwrap().t_g_ee, &t);
             assert!(dp < 1e-9 && dr < 1e-9);
         }
@@ -135,7 +176,10 @@ fn wrist_singular_pose_keeps_previous_r() {
 fn shoulder_and_wrist_singular_together_report_shoulder() {
     let robot = Gp12::datasheet();
     // Put the wrist centre on the S axis, then zero the wrist joints (WC does not move).
-    let t = pose_with_wc(Vector3::new(0.0, 0.0, 1.2), UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3));
+    let t = pose_with_wc(
+        Vector3::new(0.0, 0.0, 1.2),
+        UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+    );
     let mut q = ik(&robot, &t, &CONT).unwrap().q;
     q[3] = 0.0;
     q[4] = 0.0;
@@ -159,15 +203,28 @@ fn non_finite_inputs_are_errors() {
     );
     for t in [bad_t, bad_r] {
         assert_eq!(ik(&robot, &t, &CONT), Err(KinError::NonFiniteInput));
-        assert_eq!(ik(&robot, &t, &IkRequest::Nearest { previous: [0.0; 6] }), Err(KinError::NonFiniteInput));
+        assert_eq!(
+            ik(&robot, &t, &IkRequest::Nearest { previous: [0.0; 6] }),
+            Err(KinError::NonFiniteInput)
+        );
         assert!(matches!(ik_all(&robot, &t), Err(KinError::NonFiniteInput)));
     }
     let nan_prev = [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0];
     assert_eq!(
-        ik(&robot, &good, &IkRequest::Continuous { branch: Branch::BMinus, previous: Some(nan_prev) }),
+        ik(
+            &robot,
+            &good,
+            &IkRequest::Continuous {
+                branch: Branch::BMinus,
+                previous: Some(nan_prev)
+            }
+        ),
         Err(KinError::NonFiniteInput)
     );
-    assert_eq!(ik(&robot, &good, &IkRequest::Nearest { previous: nan_prev }), Err(KinError::NonFiniteInput));
+    assert_eq!(
+        ik(&robot, &good, &IkRequest::Nearest { previous: nan_prev }),
+        Err(KinError::NonFiniteInput)
+    );
     assert_eq!(fk(&robot, &nan_prev), Err(KinError::NonFiniteInput));
     let bad_base = robot.with_base(bad_t);
     assert_eq!(fk(&bad_base, &[0.0; 6]), Err(KinError::NonFiniteInput));
@@ -200,7 +257,10 @@ fn absurd_magnitudes_do_not_produce_nan() {
     // Huge (finite) joint angles are fine for FK and the Jacobian.
     let q = [1e300, -1e300, 1e10, 3e8, -7e12, 1e200];
     let f = fk(&robot, &q).unwrap();
-    assert!(f.points.iter().all(|p: &Point3<f64>| p.coords.iter().all(|x| x.is_finite())));
+    assert!(f
+        .points
+        .iter()
+        .all(|p: &Point3<f64>| p.coords.iter().all(|x| x.is_finite())));
     assert!(jacobian(&robot, &q).unwrap().iter().all(|x| x.is_finite()));
     let m = manipulability(&jacobian(&robot, &q).unwrap());
     assert!(m.angular.iter().chain(&m.linear).all(|x| !x.is_nan()));

@@ -35,8 +35,15 @@ fn home_points_and_flange() {
 fn home_is_wrist_singular_and_ik_returns_home() {
     let robot = Gp12::datasheet();
     let t = fk(&robot, &[0.0; 6]).unwrap().t_g_ee;
-    let ik0 = ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None })
-        .unwrap();
+    let ik0 = ik(
+        &robot,
+        &t,
+        &IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: None,
+        },
+    )
+    .unwrap();
     assert_eq!(ik0.singular, Some(Singularity::Wrist));
     // Without a previous value θ4 = 0 and θ6 = θ4 + θ6 = 0 (T−: 0 is in (−2π, 0]).
     assert!(joint_dist(&ik0.q, &[0.0; 6]) < 1e-12, "{:?}", ik0.q);
@@ -47,9 +54,15 @@ fn home_is_wrist_singular_and_ik_returns_home() {
     assert!((ik0.reach_margin - (d - dmax)).abs() < 1e-12);
     // With a previous θ4 the split θ4 + θ6 = 0 keeps θ4.
     let prev = [0.0, 0.0, 0.0, 0.7, 0.0, -0.2];
-    let ik1 =
-        ik(&robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(prev) })
-            .unwrap();
+    let ik1 = ik(
+        &robot,
+        &t,
+        &IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: Some(prev),
+        },
+    )
+    .unwrap();
     assert!((ik1.q[3] - 0.7).abs() < 1e-15);
     assert!((ik1.q[5] + 0.7).abs() < 1e-12, "{:?}", ik1.q);
 }
@@ -64,7 +77,9 @@ fn forearm_offset_and_stretched_elbow() {
     assert!((ang - 17.354).abs() < 1e-3);
     // Stretched: the forearm continues the upper arm, θ3 = 90° − 17.354°.
     let q3 = (90.0 - ang).to_radians();
-    let p = fk(&Gp12::datasheet(), &[0.0, 0.0, q3, 0.0, 0.3, 0.0]).unwrap().points;
+    let p = fk(&Gp12::datasheet(), &[0.0, 0.0, q3, 0.0, 0.3, 0.0])
+        .unwrap()
+        .points;
     let reach = (p[4] - p[1]).norm();
     assert!((reach - (0.614 + len)).abs() < 1e-12);
 }
@@ -74,8 +89,21 @@ fn constructors_follow_the_tables() {
     let d = f64::to_radians;
     let ds = Gp12::datasheet();
     assert_eq!(ds.links, LINKS);
-    assert_eq!(ds.limits.upper, [d(170.0), d(155.0), d(150.0), d(200.0), d(150.0), d(455.0)]);
-    assert_eq!(ds.limits.lower, [d(-170.0), d(-90.0), d(-85.0), d(-200.0), d(-150.0), d(-455.0)]);
+    assert_eq!(
+        ds.limits.upper,
+        [d(170.0), d(155.0), d(150.0), d(200.0), d(150.0), d(455.0)]
+    );
+    assert_eq!(
+        ds.limits.lower,
+        [
+            d(-170.0),
+            d(-90.0),
+            d(-85.0),
+            d(-200.0),
+            d(-150.0),
+            d(-455.0)
+        ]
+    );
     assert!((ds.limits.speed[0] - 4.53).abs() < 0.01 && (ds.limits.speed[5] - 12.2).abs() < 0.02);
     assert_eq!(Gp12::raffaello_1().limits.upper[4], d(140.0));
     assert_eq!(Gp12::raffaello_1().limits.lower[4], d(-140.0));
@@ -99,8 +127,9 @@ fn max_solutions_bound_holds_for_every_model() {
     // 2 shoulder (front/back) × 2 elbow × 2 wrist (B±) branches, each repeated by the 2π
     // turns every joint admits within its limits: R (400°) has ≤ 2, T (910°) ≤ 3, the others 1.
     for robot in [Gp12::datasheet(), Gp12::raffaello_1(), Gp12::raffaello_2()] {
-        let turns: usize =
-            (0..6).map(|i| max_turns(robot.limits.lower[i], robot.limits.upper[i])).product();
+        let turns: usize = (0..6)
+            .map(|i| max_turns(robot.limits.lower[i], robot.limits.upper[i]))
+            .product();
         assert_eq!(turns, 6);
         assert!(8 * turns <= MAX_SOLUTIONS, "{}", 8 * turns);
     }
@@ -113,5 +142,5 @@ fn max_solutions_bound_holds_for_every_model() {
         let t = fk(&robot, &q).unwrap().t_g_ee;
         most = most.max(ik_all(&robot, &t).unwrap().len());
     }
-    assert!(most <= 48 && most >= 30, "{most}");
+    assert!((30..=48).contains(&most), "{most}");
 }

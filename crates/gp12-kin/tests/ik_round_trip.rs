@@ -18,7 +18,10 @@ fn check_all(robot: &Gp12, t: &Isometry3<f64>, sols: &IkSolutions) {
     for q in sols.iter() {
         assert!(robot.limits.contains(q), "{q:?} out of limits");
         let (dp, dr) = pose_err(&fk(robot, q).unwrap().t_g_ee, t);
-        assert!(dp <= POS_TOL && dr <= ROT_TOL, "solution {q:?}: {dp:e} m, {dr:e} rad");
+        assert!(
+            dp <= POS_TOL && dr <= ROT_TOL,
+            "solution {q:?}: {dp:e} m, {dr:e} rad"
+        );
     }
     // No duplicates.
     for (i, a) in sols.iter().enumerate() {
@@ -43,15 +46,29 @@ fn ik_of_fk(robot: &Gp12, seed: u64) {
         // q itself must be among the solutions (joint-space comparison is meaningless at the
         // wrist singularity, where only θ4 ± θ6 is defined).
         if q[4].sin().abs() > 1e-6 {
-            let best = sols.iter().map(|s| joint_dist(s, &q)).fold(f64::INFINITY, f64::min);
+            let best = sols
+                .iter()
+                .map(|s| joint_dist(s, &q))
+                .fold(f64::INFINITY, f64::min);
             assert!(best < 1e-6, "{q:?} not found, nearest at {best:e}");
             let near = ik(robot, &t, &IkRequest::Nearest { previous: q }).unwrap();
             assert!(joint_dist(&near.q, &q) < 1e-6, "{:?} vs {q:?}", near.q);
         }
         for branch in [Branch::BPlusTMinus, Branch::BMinus] {
-            let c = ik(robot, &t, &IkRequest::Continuous { branch, previous: Some(q) }).unwrap();
+            let c = ik(
+                robot,
+                &t,
+                &IkRequest::Continuous {
+                    branch,
+                    previous: Some(q),
+                },
+            )
+            .unwrap();
             let (dp, dr) = pose_err(&fk(robot, &c.q).unwrap().t_g_ee, &t);
-            assert!(dp <= POS_TOL && dr <= ROT_TOL, "{branch:?} {q:?}: {dp:e} {dr:e}");
+            assert!(
+                dp <= POS_TOL && dr <= ROT_TOL,
+                "{branch:?} {q:?}: {dp:e} {dr:e}"
+            );
             assert!(c.reach_margin <= 1e-12);
             match branch {
                 Branch::BPlusTMinus => assert!(c.q[4] >= -WRIST_SINGULAR_TOL),
@@ -95,8 +112,15 @@ fn fk_of_ik(robot: &Gp12, seed: u64) {
         if !sols.is_empty() {
             with_solutions += 1;
         }
-        let c = ik(robot, &t, &IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None })
-            .unwrap();
+        let c = ik(
+            robot,
+            &t,
+            &IkRequest::Continuous {
+                branch: Branch::BPlusTMinus,
+                previous: None,
+            },
+        )
+        .unwrap();
         assert!(c.q.iter().all(|x| x.is_finite()) && c.reach_margin.is_finite());
         // T−: without a previous value θ6 ∈ (−2π, 0].
         assert!(c.q[5] <= 0.0 && c.q[5] > -std::f64::consts::TAU);
@@ -110,7 +134,11 @@ fn fk_of_ik(robot: &Gp12, seed: u64) {
             // The orientation is still met exactly; the flange is off by at least the margin.
             let f = fk(robot, &c.q).unwrap().t_g_ee;
             let (dp, dr) = pose_err(&f, &t);
-            assert!(dr <= ROT_TOL && dp >= c.reach_margin - 1e-9, "{dp} {}", c.reach_margin);
+            assert!(
+                dr <= ROT_TOL && dp >= c.reach_margin - 1e-9,
+                "{dp} {}",
+                c.reach_margin
+            );
         }
         if sols.reach_margin > 0.0 {
             assert!(sols.is_empty());

@@ -16,13 +16,21 @@ struct Path {
 
 impl Path {
     fn pose(&self, t: f64) -> Isometry3<f64> {
-        let a = Vector3::new(0.10 * t.sin(), 0.05 * (2.0 * t).cos() - 0.05, 0.08 * (1.5 * t).sin());
+        let a = Vector3::new(
+            0.10 * t.sin(),
+            0.05 * (2.0 * t).cos() - 0.05,
+            0.08 * (1.5 * t).sin(),
+        );
         let r = UnitQuaternion::from_scaled_axis(self.w0 * t) * self.r0;
         Isometry3::from_parts(Translation3::from(self.p0 + a), r)
     }
     /// `[ω; v]` in G.
     fn twist(&self, t: f64) -> Vector6<f64> {
-        let v = Vector3::new(0.10 * t.cos(), -0.10 * (2.0 * t).sin(), 0.12 * (1.5 * t).cos());
+        let v = Vector3::new(
+            0.10 * t.cos(),
+            -0.10 * (2.0 * t).sin(),
+            0.12 * (1.5 * t).cos(),
+        );
         Vector6::new(self.w0.x, self.w0.y, self.w0.z, v.x, v.y, v.z)
     }
 }
@@ -54,8 +62,17 @@ fn ivk_matches_differentiated_ik() {
             continue;
         }
         paths += 1;
-        let mut prev = ik(&robot, &path.pose(0.0), &IkRequest::Nearest { previous: q0 }).unwrap().q;
-        let req = |p: Joints| IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: Some(p) };
+        let mut prev = ik(
+            &robot,
+            &path.pose(0.0),
+            &IkRequest::Nearest { previous: q0 },
+        )
+        .unwrap()
+        .q;
+        let req = |p: Joints| IkRequest::Continuous {
+            branch: Branch::BPlusTMinus,
+            previous: Some(p),
+        };
         let h = 1e-6;
         for k in 0..=20 {
             let t = k as f64 * 0.05;
@@ -66,12 +83,10 @@ fn ivk_matches_differentiated_ik() {
             let r = ivk(&robot, &q, &path.twist(t)).unwrap();
             assert!(!r.damped);
             let scale = fd.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-3);
-            for i in 0..6 {
+            for (i, (a, b)) in r.qdot.iter().zip(&fd).enumerate() {
                 assert!(
-                    (r.qdot[i] - fd[i]).abs() <= 1e-6 * scale,
-                    "t {t} joint {i}: ivk {} vs d(ik)/dt {}",
-                    r.qdot[i],
-                    fd[i]
+                    (a - b).abs() <= 1e-6 * scale,
+                    "t {t} joint {i}: ivk {a} vs d(ik)/dt {b}"
                 );
             }
             prev = q;
@@ -93,7 +108,11 @@ fn ivk_inverts_the_jacobian_exactly_when_regular() {
         let nu = j * Vector6::from_row_slice(&qd0);
         let r = ivk(&robot, &q, &nu).unwrap();
         assert!(!r.damped);
-        assert!(joint_dist(&r.qdot, &qd0) < 1e-9 * (1.0 + nu.norm()), "{:?} {qd0:?}", r.qdot);
+        assert!(
+            joint_dist(&r.qdot, &qd0) < 1e-9 * (1.0 + nu.norm()),
+            "{:?} {qd0:?}",
+            r.qdot
+        );
     }
 }
 
@@ -110,14 +129,21 @@ fn damped_fallback_at_the_wrist_singularity() {
     let r = ivk(&robot, &q, &u_min).unwrap();
     assert!(r.damped);
     let n = r.qdot.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!(n.is_finite() && n <= 1.0 / (2.0 * IVK_DAMPING_MAX) + 1e-9, "{n}");
+    assert!(
+        n.is_finite() && n <= 1.0 / (2.0 * IVK_DAMPING_MAX) + 1e-9,
+        "{n}"
+    );
     // A feasible twist is still followed closely.
     let qd0 = [0.1, -0.2, 0.05, 0.3, 0.2, -0.1];
     let nu = j * Vector6::from_row_slice(&qd0);
     let r = ivk(&robot, &q, &nu).unwrap();
     assert!(r.damped);
     let qd = Vector6::from_row_slice(&r.qdot);
-    assert!((j * qd - nu).norm() < 1e-3 * nu.norm(), "{}", (j * qd - nu).norm());
+    assert!(
+        (j * qd - nu).norm() < 1e-3 * nu.norm(),
+        "{}",
+        (j * qd - nu).norm()
+    );
     // Just past the threshold the damping is off, and the answer is continuous across it.
     let mut q_reg = q;
     q_reg[4] = 0.2;
@@ -130,5 +156,8 @@ fn ivk_rejects_non_finite() {
     let mut nu = Vector6::zeros();
     nu[3] = f64::NAN;
     assert_eq!(ivk(&robot, &[0.1; 6], &nu), Err(KinError::NonFiniteInput));
-    assert_eq!(ivk(&robot, &[f64::NAN; 6], &Vector6::zeros()), Err(KinError::NonFiniteInput));
+    assert_eq!(
+        ivk(&robot, &[f64::NAN; 6], &Vector6::zeros()),
+        Err(KinError::NonFiniteInput)
+    );
 }

@@ -12,7 +12,12 @@ use gp12_kin::*;
 
 fn fd_jacobian(robot: &Gp12, q: &Joints, h: f64) -> Matrix6<f64> {
     let mut j = Matrix6::zeros();
-    let r0 = fk(robot, q).unwrap().t_g_ee.rotation.to_rotation_matrix().into_inner();
+    let r0 = fk(robot, q)
+        .unwrap()
+        .t_g_ee
+        .rotation
+        .to_rotation_matrix()
+        .into_inner();
     for i in 0..6 {
         let (mut qp, mut qm) = (*q, *q);
         qp[i] += h;
@@ -23,7 +28,11 @@ fn fd_jacobian(robot: &Gp12, q: &Joints, h: f64) -> Matrix6<f64> {
         let rp = fp.rotation.to_rotation_matrix().into_inner();
         let rm = fm.rotation.to_rotation_matrix().into_inner();
         let w: Matrix3<f64> = (rp - rm) / (2.0 * h) * r0.transpose();
-        let omega = Vector3::new(w[(2, 1)] - w[(1, 2)], w[(0, 2)] - w[(2, 0)], w[(1, 0)] - w[(0, 1)]) * 0.5;
+        let omega = Vector3::new(
+            w[(2, 1)] - w[(1, 2)],
+            w[(0, 2)] - w[(2, 0)],
+            w[(1, 0)] - w[(0, 1)],
+        ) * 0.5;
         j.fixed_view_mut::<3, 1>(0, i).copy_from(&omega);
         j.fixed_view_mut::<3, 1>(3, i).copy_from(&v);
     }
@@ -60,7 +69,14 @@ fn jacobian_structure_at_home() {
     // the T axis, so column 6 has no linear part; column 1 moves the EE point along +y at
     // 0.895 m/rad.
     let j = jacobian(&Gp12::datasheet(), &[0.0; 6]).unwrap();
-    let w = [[0., 0., 1.], [0., 1., 0.], [0., -1., 0.], [-1., 0., 0.], [0., -1., 0.], [-1., 0., 0.]];
+    let w = [
+        [0., 0., 1.],
+        [0., 1., 0.],
+        [0., -1., 0.],
+        [-1., 0., 0.],
+        [0., -1., 0.],
+        [-1., 0., 0.],
+    ];
     for (i, wi) in w.iter().enumerate() {
         for k in 0..3 {
             assert!((j[(k, i)] - wi[k]).abs() < 1e-15);
@@ -75,6 +91,12 @@ fn jacobian_structure_at_home() {
 #[test]
 fn jacobian_rejects_non_finite() {
     let r = Gp12::datasheet();
-    assert_eq!(jacobian(&r, &[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]), Err(KinError::NonFiniteInput));
-    assert_eq!(jacobian(&r, &[f64::INFINITY; 6]), Err(KinError::NonFiniteInput));
+    assert_eq!(
+        jacobian(&r, &[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]),
+        Err(KinError::NonFiniteInput)
+    );
+    assert_eq!(
+        jacobian(&r, &[f64::INFINITY; 6]),
+        Err(KinError::NonFiniteInput)
+    );
 }

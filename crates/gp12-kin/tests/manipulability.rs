@@ -13,7 +13,11 @@ fn reference(b: &Matrix3x6<f64>) -> [f64; 3] {
     let s = b.singular_values();
     let l = s.map(|x| x * x);
     let (lmax, lmin) = (l.max(), l.min());
-    [(lmax / lmin).sqrt(), lmax / lmin, (l[0] * l[1] * l[2]).sqrt()]
+    [
+        (lmax / lmin).sqrt(),
+        lmax / lmin,
+        (l[0] * l[1] * l[2]).sqrt(),
+    ]
 }
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -34,8 +38,18 @@ fn indices_match_svd_reference() {
         let rw = reference(&j.fixed_view::<3, 6>(0, 0).into_owned());
         let rv = reference(&j.fixed_view::<3, 6>(3, 0).into_owned());
         for k in 0..3 {
-            assert!(close(m.angular[k], rw[k], 1e-9), "{q:?} ω {k}: {} vs {}", m.angular[k], rw[k]);
-            assert!(close(m.linear[k], rv[k], 1e-9), "{q:?} v {k}: {} vs {}", m.linear[k], rv[k]);
+            assert!(
+                close(m.angular[k], rw[k], 1e-9),
+                "{q:?} ω {k}: {} vs {}",
+                m.angular[k],
+                rw[k]
+            );
+            assert!(
+                close(m.linear[k], rv[k], 1e-9),
+                "{q:?} v {k}: {} vs {}",
+                m.linear[k],
+                rv[k]
+            );
         }
         assert!(m.angular[0] >= 1.0 && m.linear[0] >= 1.0);
         assert!(close(m.angular[1], m.angular[0] * m.angular[0], 1e-12));

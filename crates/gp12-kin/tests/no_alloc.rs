@@ -39,7 +39,10 @@ fn allocations() -> usize {
 #[test]
 fn kinematics_do_not_allocate() {
     let robot = Gp12::raffaello_1()
-        .with_base(Isometry3::from_parts(Translation3::new(2.0, 0.1, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, 3.0)))
+        .with_base(Isometry3::from_parts(
+            Translation3::new(2.0, 0.1, 0.0),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, 3.0),
+        ))
         .with_tool(Isometry3::translation(0.0, 0.0, 0.15));
     let qs = [
         [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
@@ -54,8 +57,14 @@ fn kinematics_do_not_allocate() {
         let f = fk(&robot, q).unwrap();
         for t in [f.t_g_ee, far] {
             for req in [
-                IkRequest::Continuous { branch: Branch::BPlusTMinus, previous: None },
-                IkRequest::Continuous { branch: Branch::BMinus, previous: Some(*q) },
+                IkRequest::Continuous {
+                    branch: Branch::BPlusTMinus,
+                    previous: None,
+                },
+                IkRequest::Continuous {
+                    branch: Branch::BMinus,
+                    previous: Some(*q),
+                },
                 IkRequest::Nearest { previous: *q },
             ] {
                 sink += ik(&robot, &t, &req).unwrap().q[0];

@@ -61,19 +61,29 @@ fn to_opw(t: &Isometry3<f64>) -> Pose {
     let t = t * rz_pi();
     let q = t.rotation.coords;
     let p = t.translation.vector;
-    Pose::from_parts(DVec3::new(p.x, p.y, p.z), DQuat::from_xyzw(q.x, q.y, q.z, q.w))
+    Pose::from_parts(
+        DVec3::new(p.x, p.y, p.z),
+        DQuat::from_xyzw(q.x, q.y, q.z, q.w),
+    )
 }
 
 fn from_opw(p: &Pose) -> Isometry3<f64> {
     let r = p.rotation;
-    let rot = UnitQuaternion::from_quaternion(gp12_kin::nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
-    Isometry3::from_parts(Translation3::new(p.translation.x, p.translation.y, p.translation.z), rot)
-        * rz_pi().inverse()
+    let rot =
+        UnitQuaternion::from_quaternion(gp12_kin::nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
+    Isometry3::from_parts(
+        Translation3::new(p.translation.x, p.translation.y, p.translation.z),
+        rot,
+    ) * rz_pi().inverse()
 }
 
 fn wrap(x: f64) -> f64 {
     let y = x.rem_euclid(TAU);
-    if y > PI { y - TAU } else { y }
+    if y > PI {
+        y - TAU
+    } else {
+        y
+    }
 }
 
 fn wrapped(q: &Joints) -> Joints {
@@ -81,7 +91,10 @@ fn wrapped(q: &Joints) -> Joints {
 }
 
 fn wrapped_dist(a: &Joints, b: &Joints) -> f64 {
-    a.iter().zip(b).map(|(x, y)| wrap(x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| wrap(x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn has_turn_in_limits(robot: &Gp12, q: &Joints) -> bool {
@@ -138,10 +151,16 @@ fn all_solutions_match_opw_modulo_2pi() {
         // Every OPW branch is an exact solution of the same pose (checks the mapping).
         for s in &theirs {
             let (dp, dr) = pose_err(&fk(&robot, s).unwrap().t_g_ee, &t);
-            assert!(dp < 1e-9 && dr < 1e-9, "OPW branch {s:?} is not a solution: {dp:e} {dr:e}");
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "OPW branch {s:?} is not a solution: {dp:e} {dr:e}"
+            );
         }
         opw_branches += theirs.len();
-        let b: Vec<&Joints> = theirs.iter().filter(|s| has_turn_in_limits(&robot, s)).collect();
+        let b: Vec<&Joints> = theirs
+            .iter()
+            .filter(|s| has_turn_in_limits(&robot, s))
+            .collect();
         for x in &a {
             assert!(
                 b.iter().any(|y| wrapped_dist(x, y) < 1e-7),

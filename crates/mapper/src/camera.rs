@@ -195,7 +195,13 @@ mod tests {
     fn boresight_hits_principal_point() {
         let cam = CameraModel::basler_sca1300_8mm();
         let px = cam.project(&Vector3::new(2.0, 0.0, 0.0)).unwrap();
-        assert_eq!(px, Pixel { u: cam.cx_px, v: cam.cy_px });
+        assert_eq!(
+            px,
+            Pixel {
+                u: cam.cx_px,
+                v: cam.cy_px
+            }
+        );
         assert!(cam.project(&Vector3::new(-1.0, 0.0, 0.0)).is_none());
         assert!(cam.project(&Vector3::new(0.0, 1.0, 0.0)).is_none());
         assert!(cam.project(&Vector3::new(1.0, f64::NAN, 0.0)).is_none());

@@ -39,7 +39,9 @@
 use core::fmt;
 
 use gp12_kin::{fk, ik, ivk, jacobian, manipulability, Branch, Gp12, IkRequest, KinError};
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+};
 
 use crate::eval::{LegEval, RobotSample, SampleEval, X};
 use crate::facility::{Facility, FacilityError};
@@ -93,7 +95,11 @@ impl fmt::Display for MapError {
                 sample,
                 robot,
                 error,
-            } => write!(f, "kinematics of GP12_{} at sample {sample}: {error}", robot + 1),
+            } => write!(
+                f,
+                "kinematics of GP12_{} at sample {sample}: {error}",
+                robot + 1
+            ),
         }
     }
 }
@@ -470,7 +476,7 @@ impl Default for CircularLeg {
             rate_rad_s: 0.04,
             normal_s: Vector3::new(0.2, -0.3, 1.0),
             phase0_rad: 0.3,
-            spin_rate_rad_s: 0.25,
+            spin_rate_rad_s: 0.1,
             spin_axis_s: Vector3::new(0.1, 0.2, 1.0),
             sun_s: Vector3::new(0.6, -0.5, 0.2),
             sn_rate_rad_s: 2.0e-7,
@@ -549,4 +555,22 @@ impl CircularLeg {
             samples,
         }
     }
+}
+
+/// Largest change of any joint between consecutive evaluated samples, `[GP12₁, GP12₂]`, rad.
+///
+/// The continuous IK keeps each joint inside its limits; when a joint (typically T, ±455°)
+/// would leave them, the solution jumps by a turn. Such a jump is not visible in the joint
+/// limits or the IVK rates, so check this against a threshold (e.g. the speed limit times
+/// the sample spacing) before accepting a plan.
+pub fn max_joint_step(eval: &LegEval) -> [f64; 2] {
+    let mut out = [0.0_f64; 2];
+    for w in eval.samples.windows(2) {
+        for (r, o) in out.iter_mut().enumerate() {
+            for j in 0..6 {
+                *o = o.max((w[1].robots[r].q[j] - w[0].robots[r].q[j]).abs());
+            }
+        }
+    }
+    out
 }

@@ -33,14 +33,15 @@ use nalgebra::{Quaternion, Unit, UnitQuaternion, Vector3};
 
 use crate::ccsds::kvn;
 use crate::input_error::{
-    InputError, InputErrorKind, Result, MAX_LINE_BYTES, QUATERNION_NORM_TOLERANCE, UNIT_VECTOR_TOLERANCE,
+    InputError, InputErrorKind, Result, MAX_LINE_BYTES, QUATERNION_NORM_TOLERANCE,
+    UNIT_VECTOR_TOLERANCE,
 };
 use crate::mission::{Mission, MissionSample};
 
 /// Column names, in the order [`crate::export::csv`] writes them.
 pub const COLUMNS: [&str; 18] = [
-    "t", "rx", "ry", "rz", "vx", "vy", "vz", "qw_nt", "qx_nt", "qy_nt", "qz_nt", "sx", "sy", "sz", "qw_nc", "qx_nc",
-    "qy_nc", "qz_nc",
+    "t", "rx", "ry", "rz", "vx", "vy", "vz", "qw_nt", "qx_nt", "qy_nt", "qz_nt", "sx", "sy", "sz",
+    "qw_nc", "qx_nc", "qy_nc", "qz_nc",
 ];
 
 const T_UNITS: &[(&str, f64)] = &[("s", 1.0), ("min", 60.0), ("h", 3600.0)];
@@ -57,7 +58,9 @@ pub fn from_path(path: &Path) -> Result<Mission> {
 /// Parses mission CSV text; `source` names it in errors.
 pub fn parse(text: &str, source: &Path) -> Result<Mission> {
     let file = source;
-    let err = |line: usize, field: &'static str, kind: InputErrorKind| InputError::new(file, line, field, kind);
+    let err = |line: usize, field: &'static str, kind: InputErrorKind| {
+        InputError::new(file, line, field, kind)
+    };
     let mut name = String::from("CSV mission");
     let mut epoch0: Option<String> = None;
     let mut time_system = String::from("TDB");
@@ -87,15 +90,27 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                     "spin_axis_t" => {
                         let p: Vec<&str> = v.split_whitespace().collect();
                         if p.len() != 3 {
-                            return Err(err(no, "spin_axis_t", InputErrorKind::FieldCount { expected: "3".into(), found: p.len() }));
+                            return Err(err(
+                                no,
+                                "spin_axis_t",
+                                InputErrorKind::FieldCount {
+                                    expected: "3".into(),
+                                    found: p.len(),
+                                },
+                            ));
                         }
                         let mut a = [0.0; 3];
                         for (j, x) in p.iter().enumerate() {
                             a[j] = kvn::number(x).map_err(|k| err(no, "spin_axis_t", k))?;
                         }
                         let v = Vector3::from(a);
-                        spin_axis_t = Unit::try_new(v, 1e-12)
-                            .ok_or_else(|| err(no, "spin_axis_t", InputErrorKind::NonUnitVector { norm: v.norm() }))?;
+                        spin_axis_t = Unit::try_new(v, 1e-12).ok_or_else(|| {
+                            err(
+                                no,
+                                "spin_axis_t",
+                                InputErrorKind::NonUnitVector { norm: v.norm() },
+                            )
+                        })?;
                     }
                     _ => {}
                 }
@@ -108,16 +123,26 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             let mut c: Vec<(&'static str, f64)> = Vec::new();
             for f in &fields {
                 let (n, unit) = match f.find('[') {
-                    Some(p) if f.ends_with(']') => (f[..p].trim(), Some(f[p + 1..f.len() - 1].trim())),
+                    Some(p) if f.ends_with(']') => {
+                        (f[..p].trim(), Some(f[p + 1..f.len() - 1].trim()))
+                    }
                     _ => (*f, None),
                 };
                 let lower = n.to_ascii_lowercase();
                 let stat: &'static str = if lower == "epoch" {
                     "epoch"
                 } else {
-                    COLUMNS.iter().copied().find(|c| *c == lower).ok_or_else(|| {
-                        err(no, "", InputErrorKind::UnknownKeyword(format!("CSV column `{n}`")))
-                    })?
+                    COLUMNS
+                        .iter()
+                        .copied()
+                        .find(|c| *c == lower)
+                        .ok_or_else(|| {
+                            err(
+                                no,
+                                "",
+                                InputErrorKind::UnknownKeyword(format!("CSV column `{n}`")),
+                            )
+                        })?
                 };
                 if c.iter().any(|x| x.0 == stat) {
                     return Err(err(no, stat, InputErrorKind::DuplicateKeyword(stat.into())));
@@ -141,26 +166,56 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             has_epoch = c.iter().any(|x| x.0 == "epoch");
             let has_t = c.iter().any(|x| x.0 == "t");
             if has_t && has_epoch {
-                return Err(err(no, "t", InputErrorKind::InvalidValue("give a `t` or an `epoch` column, not both".into())));
+                return Err(err(
+                    no,
+                    "t",
+                    InputErrorKind::InvalidValue(
+                        "give a `t` or an `epoch` column, not both".into(),
+                    ),
+                ));
             }
             if !has_t && !has_epoch {
-                return Err(err(no, "t", InputErrorKind::MissingColumn("t (or epoch)".into())));
+                return Err(err(
+                    no,
+                    "t",
+                    InputErrorKind::MissingColumn("t (or epoch)".into()),
+                ));
             }
             for req in &COLUMNS[1..14] {
                 if !c.iter().any(|x| x.0 == *req) {
                     return Err(err(no, req, InputErrorKind::MissingColumn((*req).into())));
                 }
             }
-            let nc = COLUMNS[14..].iter().filter(|r| c.iter().any(|x| x.0 == **r)).count();
+            let nc = COLUMNS[14..]
+                .iter()
+                .filter(|r| c.iter().any(|x| x.0 == **r))
+                .count();
             if nc != 0 && nc != 4 {
-                let missing = COLUMNS[14..].iter().find(|r| !c.iter().any(|x| x.0 == **r)).copied().unwrap_or("qw_nc");
-                return Err(err(no, missing, InputErrorKind::MissingColumn(format!("{missing} (give all four qw_nc..qz_nc or none)"))));
+                let missing = COLUMNS[14..]
+                    .iter()
+                    .find(|r| !c.iter().any(|x| x.0 == **r))
+                    .copied()
+                    .unwrap_or("qw_nc");
+                return Err(err(
+                    no,
+                    missing,
+                    InputErrorKind::MissingColumn(format!(
+                        "{missing} (give all four qw_nc..qz_nc or none)"
+                    )),
+                ));
             }
             cols = Some(c);
             continue;
         };
         if fields.len() != cols.len() {
-            return Err(err(no, "", InputErrorKind::FieldCount { expected: format!("{} (header)", cols.len()), found: fields.len() }));
+            return Err(err(
+                no,
+                "",
+                InputErrorKind::FieldCount {
+                    expected: format!("{} (header)", cols.len()),
+                    found: fields.len(),
+                },
+            ));
         }
         let mut val = [0.0f64; 18];
         let mut have_nc = false;
@@ -168,7 +223,16 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
         for (f, (cname, factor)) in fields.iter().zip(cols) {
             if *cname == "epoch" {
                 let scale = kvn::time_scale(&time_system).unwrap_or(hifitime::TimeScale::TAI);
-                let e = kvn::epoch(f, scale).map_err(|reason| err(no, "epoch", InputErrorKind::Epoch { text: (*f).into(), reason }))?;
+                let e = kvn::epoch(f, scale).map_err(|reason| {
+                    err(
+                        no,
+                        "epoch",
+                        InputErrorKind::Epoch {
+                            text: (*f).into(),
+                            reason,
+                        },
+                    )
+                })?;
                 let e0 = *first_epoch.get_or_insert(e);
                 epoch_t = Some((e - e0).to_seconds());
                 continue;
@@ -181,28 +245,47 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             }
         }
         let t = epoch_t.unwrap_or(val[0]);
-        let quat = |w: f64, x: f64, y: f64, z: f64, field: &'static str| -> Result<UnitQuaternion<f64>> {
-            let q = Quaternion::new(w, x, y, z);
-            let norm = q.norm();
-            if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-                return Err(err(no, field, InputErrorKind::NonUnitQuaternion { norm }));
-            }
-            Ok(UnitQuaternion::new_normalize(q))
-        };
+        let quat =
+            |w: f64, x: f64, y: f64, z: f64, field: &'static str| -> Result<UnitQuaternion<f64>> {
+                let q = Quaternion::new(w, x, y, z);
+                let norm = q.norm();
+                if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                    return Err(err(no, field, InputErrorKind::NonUnitQuaternion { norm }));
+                }
+                Ok(UnitQuaternion::new_normalize(q))
+            };
         let q_n_t = quat(val[7], val[8], val[9], val[10], "qw_nt")?;
         let s = Vector3::new(val[11], val[12], val[13]);
         let sn = s.norm();
         if (sn - 1.0).abs() > UNIT_VECTOR_TOLERANCE {
             return Err(err(no, "sx", InputErrorKind::NonUnitVector { norm: sn }));
         }
-        let q_n_c = if have_nc { Some(quat(val[14], val[15], val[16], val[17], "qw_nc")?) } else { None };
+        let q_n_c = if have_nc {
+            Some(quat(val[14], val[15], val[16], val[17], "qw_nc")?)
+        } else {
+            None
+        };
         if let (Some(prev), Some(&pl)) = (samples.last(), lines_of.last()) {
             let field = if has_epoch { "epoch" } else { "t" };
             if t < prev.t {
-                return Err(err(no, field, InputErrorKind::NonMonotonic { epoch: format!("{t} s"), previous_line: pl }));
+                return Err(err(
+                    no,
+                    field,
+                    InputErrorKind::NonMonotonic {
+                        epoch: format!("{t} s"),
+                        previous_line: pl,
+                    },
+                ));
             }
             if t == prev.t {
-                return Err(err(no, field, InputErrorKind::DuplicateEpoch { epoch: format!("{t} s"), previous_line: pl }));
+                return Err(err(
+                    no,
+                    field,
+                    InputErrorKind::DuplicateEpoch {
+                        epoch: format!("{t} s"),
+                        previous_line: pl,
+                    },
+                ));
             }
         }
         samples.push(MissionSample {
@@ -229,7 +312,12 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
         }
         (None, None) => format!("unknown {time_system}"),
     };
-    Ok(Mission { name, epoch0, spin_axis_t, samples })
+    Ok(Mission {
+        name,
+        epoch0,
+        spin_axis_t,
+        samples,
+    })
 }
 
 impl Mission {

@@ -41,26 +41,50 @@ fn epochs(m: &Mission) -> (Vec<String>, String) {
     let (e0, ts) = match m.start_epoch() {
         Some(e) => (e, ts),
         None => (
-            kvn::epoch("2000-01-01T12:00:00", TimeScale::TDB).unwrap_or_else(|_| Epoch::from_tdb_seconds(0.0)),
+            kvn::epoch("2000-01-01T12:00:00", TimeScale::TDB)
+                .unwrap_or_else(|_| Epoch::from_tdb_seconds(0.0)),
             "TDB".to_string(),
         ),
     };
-    let scale = if ts == "TDB" && m.start_epoch().is_none() { TimeScale::TDB } else { scale };
-    let v = m.samples.iter().map(|s| kvn::format_epoch(&(e0 + TimeUnit::Second * s.t), scale)).collect();
+    let scale = if ts == "TDB" && m.start_epoch().is_none() {
+        TimeScale::TDB
+    } else {
+        scale
+    };
+    let v = m
+        .samples
+        .iter()
+        .map(|s| kvn::format_epoch(&(e0 + TimeUnit::Second * s.t), scale))
+        .collect();
     (v, ts)
 }
 
 fn header(out: &mut String, kind: &str, version: &str, m: &Mission) {
     let created = m.epoch0.split('T').next().unwrap_or("2000-01-01");
-    let created = if kvn::epoch(&format!("{created}T00:00:00"), TimeScale::TAI).is_ok() { created } else { "2000-01-01" };
+    let created = if kvn::epoch(&format!("{created}T00:00:00"), TimeScale::TAI).is_ok() {
+        created
+    } else {
+        "2000-01-01"
+    };
     let _ = writeln!(out, "CCSDS_{kind}_VERS = {version}");
-    let _ = writeln!(out, "COMMENT written by raffaello-map from mission `{}`", m.name.replace('\n', " "));
+    let _ = writeln!(
+        out,
+        "COMMENT written by raffaello-map from mission `{}`",
+        m.name.replace('\n', " ")
+    );
     let _ = writeln!(out, "CREATION_DATE = {created}T00:00:00");
     let _ = writeln!(out, "ORIGINATOR = raffaello-map");
     out.push('\n');
 }
 
-fn oem_meta(out: &mut String, object: &str, ts: &str, start: &str, stop: &str, interp: Option<(&str, u32)>) {
+fn oem_meta(
+    out: &mut String,
+    object: &str,
+    ts: &str,
+    start: &str,
+    stop: &str,
+    interp: Option<(&str, u32)>,
+) {
     out.push_str("META_START\n");
     let _ = writeln!(out, "OBJECT_NAME = {object}");
     let _ = writeln!(out, "OBJECT_ID = RAFFAELLO-MAP");
@@ -78,7 +102,11 @@ fn oem_meta(out: &mut String, object: &str, ts: &str, start: &str, stop: &str, i
 
 fn object_name(m: &Mission) -> String {
     let n = m.name.replace(['\n', '\r'], " ");
-    if n.trim().is_empty() { "SPACECRAFT".into() } else { n.trim().to_string() }
+    if n.trim().is_empty() {
+        "SPACECRAFT".into()
+    } else {
+        n.trim().to_string()
+    }
 }
 
 /// The spacecraft OEM 2.0 (state relative to the target in {N}, km and km/s), one segment.
@@ -89,11 +117,22 @@ pub fn oem(m: &Mission) -> String {
     if ep.is_empty() {
         return out;
     }
-    oem_meta(&mut out, &object_name(m), &ts, &ep[0], &ep[ep.len() - 1], Some(("HERMITE", 5)));
+    oem_meta(
+        &mut out,
+        &object_name(m),
+        &ts,
+        &ep[0],
+        &ep[ep.len() - 1],
+        Some(("HERMITE", 5)),
+    );
     for (s, e) in m.samples.iter().zip(&ep) {
         let r = s.r_n / 1e3;
         let v = s.v_n / 1e3;
-        let _ = writeln!(out, "{e} {:e} {:e} {:e} {:e} {:e} {:e}", r.x, r.y, r.z, v.x, v.y, v.z);
+        let _ = writeln!(
+            out,
+            "{e} {:e} {:e} {:e} {:e} {:e} {:e}",
+            r.x, r.y, r.z, v.x, v.y, v.z
+        );
     }
     out
 }
@@ -106,17 +145,29 @@ pub fn sun_oem(m: &Mission) -> String {
     if ep.is_empty() {
         return out;
     }
-    oem_meta(&mut out, "SUN", &ts, &ep[0], &ep[ep.len() - 1], Some(("LAGRANGE", 5)));
+    oem_meta(
+        &mut out,
+        "SUN",
+        &ts,
+        &ep[0],
+        &ep[ep.len() - 1],
+        Some(("LAGRANGE", 5)),
+    );
     let n = m.samples.len();
     for (k, (s, e)) in m.samples.iter().zip(&ep).enumerate() {
         let r = s.sun_n.into_inner() * AU_KM;
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
         let v = if b > a {
-            (m.samples[b].sun_n.into_inner() - m.samples[a].sun_n.into_inner()) * AU_KM / (m.samples[b].t - m.samples[a].t)
+            (m.samples[b].sun_n.into_inner() - m.samples[a].sun_n.into_inner()) * AU_KM
+                / (m.samples[b].t - m.samples[a].t)
         } else {
             nalgebra::Vector3::zeros()
         };
-        let _ = writeln!(out, "{e} {:e} {:e} {:e} {:e} {:e} {:e}", r.x, r.y, r.z, v.x, v.y, v.z);
+        let _ = writeln!(
+            out,
+            "{e} {:e} {:e} {:e} {:e} {:e} {:e}",
+            r.x, r.y, r.z, v.x, v.y, v.z
+        );
     }
     out
 }
@@ -155,7 +206,10 @@ pub fn aem(m: &Mission) -> String {
 /// `spin_axis_t` metadata; spacecraft quaternion columns only when every sample has one.
 pub fn csv(m: &Mission) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "# raffaello-map mission CSV (layout: see mapper::csv_mission)");
+    let _ = writeln!(
+        out,
+        "# raffaello-map mission CSV (layout: see mapper::csv_mission)"
+    );
     let _ = writeln!(out, "# name: {}", m.name.replace(['\n', '\r'], " "));
     let _ = writeln!(out, "# epoch0: {}", m.epoch0);
     let a = m.spin_axis_t;
@@ -168,7 +222,20 @@ pub fn csv(m: &Mission) -> String {
         let _ = write!(
             out,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.t, s.r_n.x, s.r_n.y, s.r_n.z, s.v_n.x, s.v_n.y, s.v_n.z, q.w, q.i, q.j, q.k, s.sun_n.x, s.sun_n.y, s.sun_n.z
+            s.t,
+            s.r_n.x,
+            s.r_n.y,
+            s.r_n.z,
+            s.v_n.x,
+            s.v_n.y,
+            s.v_n.z,
+            q.w,
+            q.i,
+            q.j,
+            q.k,
+            s.sun_n.x,
+            s.sun_n.y,
+            s.sun_n.z
         );
         if with_c {
             if let Some(c) = s.q_n_c {

@@ -519,16 +519,15 @@ impl Facility {
         } else {
             self.mockup.t_j6_t(hemisphere)
         };
-        let mut robot = Gp12::datasheet()
-            .with_base(mount.t_g_b())
-            .with_tool(tool);
+        let mut robot = Gp12::datasheet().with_base(mount.t_g_b()).with_tool(tool);
         robot.limits = mount.limits();
         robot
     }
 
     /// Target (mock-up) centre in {G} for x₃: `p_lamp + beam · x₃ · max_distance`.
     pub fn target_centre(&self, x3: f64) -> Point3<f64> {
-        self.lamp.position() + self.lamp.beam().into_inner() * (x3 * self.target_range.max_distance_m)
+        self.lamp.position()
+            + self.lamp.beam().into_inner() * (x3 * self.target_range.max_distance_m)
     }
 
     /// Checks every value: finite numbers, unit beam, ordered limits and walls, positive
@@ -585,19 +584,28 @@ impl Facility {
         if room.ceiling_z <= room.floor_z {
             return Err(FacilityError::invalid(
                 "room.ceiling_z",
-                format!("ceiling {} is not above the floor {}", room.ceiling_z, room.floor_z),
+                format!(
+                    "ceiling {} is not above the floor {}",
+                    room.ceiling_z, room.floor_z
+                ),
             ));
         }
         if room.west_x <= room.east_x {
             return Err(FacilityError::invalid(
                 "room.west_x",
-                format!("west wall x {} must exceed east wall x {}", room.west_x, room.east_x),
+                format!(
+                    "west wall x {} must exceed east wall x {}",
+                    room.west_x, room.east_x
+                ),
             ));
         }
         if room.south_y <= room.north_y {
             return Err(FacilityError::invalid(
                 "room.south_y",
-                format!("south wall y {} must exceed north wall y {}", room.south_y, room.north_y),
+                format!(
+                    "south wall y {} must exceed north wall y {}",
+                    room.south_y, room.north_y
+                ),
             ));
         }
         let lamp = &self.lamp;
@@ -619,7 +627,10 @@ impl Facility {
         positive(lamp.body_radius_m, "lamp.body_radius_m")?;
         positive(lamp.body_length_m, "lamp.body_length_m")?;
         positive(lamp.stand_radius_m, "lamp.stand_radius_m")?;
-        positive(self.target_range.max_distance_m, "target_range.max_distance_m")?;
+        positive(
+            self.target_range.max_distance_m,
+            "target_range.max_distance_m",
+        )?;
         let m = &self.margins;
         for (v, key) in [
             (m.theta_deg, "margins.theta_deg"),
@@ -841,10 +852,14 @@ fn comment_for(table: &str, key: &str) -> Option<&'static str> {
             "Assumption: link capsule radii J1-J2, J2-J3, J3-J4, J4-J5, J5-J6, J6-EE."
         }
         ("room", "") => "Table 2.5: room boundaries (usable height 2.12 m per the table).",
-        ("lamp", "") => "Assumption: lamp on a tripod near the north wall, 0.56 m in front of GP12_2\n\
+        ("lamp", "") => {
+            "Assumption: lamp on a tripod near the north wall, 0.56 m in front of GP12_2\n\
              (towards GP12_1), beaming horizontally south across the space between the robots;\n\
-             x3 = 0.6 puts the target straight in front of GP12_2.",
-        ("lamp", "beam") => "Unit direction the light travels; the Sun seen by the target is -beam.",
+             x3 = 0.6 puts the target straight in front of GP12_2."
+        }
+        ("lamp", "beam") => {
+            "Unit direction the light travels; the Sun seen by the target is -beam."
+        }
         ("lamp", "body_length_m") => "Body cylinder extends this far behind the aperture.",
         ("lamp", "stand_radius_m") => "Tripod modelled as a vertical cylinder floor -> lamp.",
         ("target_range", "") => {
@@ -867,7 +882,9 @@ fn comment_for(table: &str, key: &str) -> Option<&'static str> {
              -z pole; face B (southern legs): support at the +z pole. Mounts and support size\n\
              are assumptions."
         }
-        ("bounds", "") => "Sec. 2.3.3: x1 in [0, 2 pi) periodic, x2 in [-0.1, 0.1] rad/s, x3 in [0.2, 1].",
+        ("bounds", "") => {
+            "Sec. 2.3.3: x1 in [0, 2 pi) periodic, x2 in [-0.1, 0.1] rad/s, x3 in [0.2, 1]."
+        }
         _ => return None,
     })
 }
@@ -876,7 +893,10 @@ fn finite(v: f64, key: &str) -> Result<(), FacilityError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(FacilityError::invalid(key, format!("value {v} is not finite")))
+        Err(FacilityError::invalid(
+            key,
+            format!("value {v} is not finite"),
+        ))
     }
 }
 
@@ -891,13 +911,20 @@ fn positive(v: f64, key: &str) -> Result<(), FacilityError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(FacilityError::invalid(key, format!("must be finite and > 0, got {v}")))
+        Err(FacilityError::invalid(
+            key,
+            format!("must be finite and > 0, got {v}"),
+        ))
     }
 }
 
 fn line_of_offset(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
-    text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 fn backticked(msg: &str) -> Option<String> {
@@ -952,11 +979,19 @@ fn key_at_offset(text: &str, offset: usize) -> String {
     let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
     let line = text[line_start..line_end].trim();
     if line.starts_with('[') {
-        return line.trim_matches(|c| c == '[' || c == ']').trim().to_owned();
+        return line
+            .trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_owned();
     }
     // The table in force is the last header strictly before this line.
     let table = table_at_offset(text, line_start.saturating_sub(1));
-    let key = line.split('=').next().unwrap_or("").trim().trim_matches('"');
+    let key = line
+        .split('=')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .trim_matches('"');
     join_key(&table, key)
 }
 

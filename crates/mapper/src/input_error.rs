@@ -169,7 +169,12 @@ pub struct InputError {
 impl InputError {
     /// Builds an error.
     pub fn new(file: &Path, line: usize, field: &'static str, kind: InputErrorKind) -> Self {
-        Self { file: file.to_path_buf(), line, field, kind }
+        Self {
+            file: file.to_path_buf(),
+            line,
+            field,
+            kind,
+        }
     }
 
     /// The file (as given to the reader, or the source name of a `*_str` reader).

@@ -18,13 +18,16 @@
 //!   [`RK4_STEP`] = 30 s step (no solar radiation pressure, no solar tide), sampled every
 //!   [`SAMPLE_STEP`] = 90 s over [`DURATION`] = 72 h: 2,881 samples. Attitude is not given
 //!   (`q_n_c = None`; the pre-processing computes the pointing).
-//! - **Scenario** (in {E}, latitude = angle from the equatorial plane): a bound, 70°-inclined,
-//!   near-circular arc at 2.4 km from 0 to 14 h, then five slow arcs (0.03–0.1 m/s) joined by
-//!   impulsive manoeuvres at [`MANOEUVRE_TIMES_H`], each arc targeted (Newton shooting on the
-//!   propagated arc) to a waypoint on the other side of the equatorial plane, so every arc crosses
-//!   it once: 6 arcs, 6 equator crossings, 12 legs after slicing. The spacecraft stays between
-//!   1.5 km and 6 km from the centre (the facility hosts 0.5–2.0 m camera–target distances at the
-//!   default δ_L = 1/3000; the issue allows 1–7 km, we keep the tighter band), which a test checks.
+//! - **Scenario** (in {E}, latitude = angle from the equatorial plane): six arcs joined by five
+//!   impulsive manoeuvres at [`MANOEUVRE_TIMES_H`] (14, 26, 38, 52, 62 h): a bound, 70°-inclined,
+//!   near-circular arc at 2.4 km (0–14 h), a flyby at ≈ 0.1 m/s (14–26 h), another flyby
+//!   (26–38 h), a second bound arc at ≈ 0.03 m/s (38–52 h, negative energy), and two faster flybys
+//!   at ≈ 0.14 m/s (52–72 h). Arcs 2–6 are targeted (Newton shooting on the propagated arc) to
+//!   waypoints on the other side of the equatorial plane, so every arc crosses it once, well inside
+//!   the arc: 6 crossings (≈ 8.7, 19.3, 31.3, 46.8, 56.6, 66.8 h) and 12 legs of 184–352 samples
+//!   after slicing with the default settings. The spacecraft stays between 2.1 km and 4.8 km from
+//!   the centre — inside the 1.5–6 km band we keep (the facility hosts 0.5–2.0 m camera–target
+//!   distances at the default δ_L = 1/3000; the issue allows 1–7 km) — which a test checks.
 //!
 //! Deterministic (plain f64 arithmetic, no randomness); built on first use and cached.
 
@@ -54,7 +57,7 @@ pub const RK4_STEP: f64 = 30.0;
 pub const DURATION: f64 = 72.0 * 3600.0;
 /// Times of the impulsive manoeuvres, h (each is a sample time; the sample there carries the
 /// post-manoeuvre velocity).
-pub const MANOEUVRE_TIMES_H: [f64; 5] = [14.0, 26.0, 38.0, 50.0, 61.0];
+pub const MANOEUVRE_TIMES_H: [f64; 5] = [14.0, 26.0, 38.0, 52.0, 62.0];
 
 const AU: f64 = 1.495_978_707e11;
 const GM_SUN: f64 = 1.327_124_400_18e20;
@@ -63,11 +66,11 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Waypoints in {E} as (radius m, longitude deg, latitude deg), reached at the end of each
 /// targeted arc (the next manoeuvre time, or the end of the mission).
 const WAYPOINTS: [(f64, f64, f64); 5] = [
-    (4500.0, 100.0, 30.0),
-    (3000.0, 160.0, -25.0),
-    (2800.0, 185.0, 12.0),
-    (5000.0, 250.0, -30.0),
-    (3500.0, 320.0, 25.0),
+    (4200.0, 100.0, 10.0),
+    (3000.0, 160.0, -18.0),
+    (2700.0, 170.0, 12.0),
+    (4800.0, 245.0, -8.0),
+    (3500.0, 320.0, 12.0),
 ];
 
 /// The embedded mission (built on first call, then cached).
@@ -100,12 +103,20 @@ pub fn spin_rate() -> f64 {
 
 /// `R_N/T` at mission time `t`.
 pub fn r_n_t(t: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_rotation_matrix(&r_n_e()) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), spin_rate() * t)
+    UnitQuaternion::from_rotation_matrix(&r_n_e())
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), spin_rate() * t)
 }
 
 /// Unit vector from Itokawa to the Sun in {N} at mission time `t`.
 pub fn sun_n(t: f64) -> Unit<Vector3<f64>> {
-    let (a, e, i, raan, argp, m0) = (1.324 * AU, 0.280, 1.62 * DEG, 69.08 * DEG, 162.8 * DEG, 20.0 * DEG);
+    let (a, e, i, raan, argp, m0) = (
+        1.324 * AU,
+        0.280,
+        1.62 * DEG,
+        69.08 * DEG,
+        162.8 * DEG,
+        20.0 * DEG,
+    );
     let n = (GM_SUN / (a * a * a)).sqrt();
     let m = m0 + n * t;
     let mut ea = m + e * m.sin();
@@ -153,7 +164,12 @@ fn rk4_step(r: &mut Vector3<f64>, v: &mut Vector3<f64>, h: f64) {
 
 /// Propagates (r, v) in {E} over `duration` (a multiple of [`SAMPLE_STEP`]), calling `out` at
 /// every sample time after the start (offset from the start, state).
-fn propagate(mut r: Vector3<f64>, mut v: Vector3<f64>, duration: f64, mut out: impl FnMut(f64, Vector3<f64>, Vector3<f64>)) -> (Vector3<f64>, Vector3<f64>) {
+fn propagate(
+    mut r: Vector3<f64>,
+    mut v: Vector3<f64>,
+    duration: f64,
+    mut out: impl FnMut(f64, Vector3<f64>, Vector3<f64>),
+) -> (Vector3<f64>, Vector3<f64>) {
     let per_sample = (SAMPLE_STEP / RK4_STEP).round() as usize;
     let samples = (duration / SAMPLE_STEP).round() as usize;
     for k in 1..=samples {
@@ -242,39 +258,5 @@ pub fn build() -> Mission {
         epoch0: EPOCH0.into(),
         spin_axis_t: Vector3::z_axis(),
         samples,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn scenario_stats() {
-        let m = build();
-        let p = pole_n();
-        let mut prev_sign = 0.0;
-        let mut crossings = vec![];
-        let (mut rmin, mut rmax) = (f64::MAX, 0.0f64);
-        for s in &m.samples {
-            rmin = rmin.min(s.r_n.norm());
-            rmax = rmax.max(s.r_n.norm());
-            let sg = s.r_n.dot(&p).signum();
-            if prev_sign != 0.0 && sg != prev_sign {
-                crossings.push(s.t / 3600.0);
-            }
-            prev_sign = sg;
-        }
-        let mut arcs = vec![];
-        for s in m.samples.windows(2) {
-            let e = 0.5 * s[1].v_n.norm_squared() - GM / s[1].r_n.norm();
-            arcs.push(e);
-        }
-        eprintln!("n={} rmin={rmin} rmax={rmax} crossings={crossings:?}", m.samples.len());
-        for h in [0.0, 13.9, 14.0, 26.0, 38.0, 50.0, 61.0, 71.9] {
-            let k = (h * 3600.0 / SAMPLE_STEP).round() as usize;
-            let s = &m.samples[k];
-            eprintln!("t={h} |v|={:.4} E={:.3e} vesc={:.4}", s.v_n.norm(), 0.5 * s.v_n.norm_squared() - GM / s.r_n.norm(), (2.0 * GM / s.r_n.norm()).sqrt());
-        }
     }
 }

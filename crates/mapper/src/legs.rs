@@ -17,7 +17,7 @@
 //!
 //! # Slicer
 //!
-//! A (sub-)leg whose final status is not `Converged` is split at its middle sample into two
+//! A (sub-)leg whose final status is neither `Converged` nor `Stalled` (feasible) is split at its middle sample into two
 //! halves that each extend `split_overlap` samples across the cut, at most `max_split_depth`
 //! times. Pieces that still fail at the maximum depth are returned with their status: nothing
 //! is dropped.
@@ -479,7 +479,7 @@ pub fn solve_one(
         Err(e) => return failed(leg, label, parent, depth, e.to_string(), start),
     };
     let mut status = LegStatus::from_sqp(report.status);
-    if status == LegStatus::Converged && max_c > 0.0 {
+    if matches!(status, LegStatus::Converged | LegStatus::Stalled) && max_c > 0.0 {
         // Converged on the downsampled leg but infeasible between its samples, and the
         // full-resolution run did not happen (cannot occur) or did not fix it.
         status = LegStatus::Infeasible;
@@ -546,7 +546,9 @@ fn solve_tree(
 ) -> Vec<LegOutcome> {
     let parent = if depth == 0 { None } else { Some(leg.id) };
     let out = solve_one(facility, leg, settings, label.clone(), parent, depth);
-    let failed_to_converge = out.status != LegStatus::Converged;
+    // The thesis splits on iteration/evaluation limits; infeasible and failed pieces are
+    // split too (a shorter piece may be feasible). A feasible stalled piece is kept.
+    let failed_to_converge = !matches!(out.status, LegStatus::Converged | LegStatus::Stalled);
     let split = if failed_to_converge && depth < settings.max_split_depth {
         split_leg(leg, settings.split_overlap)
     } else {

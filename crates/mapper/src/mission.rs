@@ -98,9 +98,30 @@ impl Mission {
         let all_ts = spacecraft
             .segments
             .iter()
-            .map(|s| (&s.metadata.time_system, s.metadata.time_scale, sc_file, s.metadata.line))
-            .chain(sun.segments.iter().map(|s| (&s.metadata.time_system, s.metadata.time_scale, sun.source.as_path(), s.metadata.line)))
-            .chain(target.segments.iter().map(|s| (&s.metadata.time_system, s.metadata.time_scale, target.source.as_path(), s.metadata.line)));
+            .map(|s| {
+                (
+                    &s.metadata.time_system,
+                    s.metadata.time_scale,
+                    sc_file,
+                    s.metadata.line,
+                )
+            })
+            .chain(sun.segments.iter().map(|s| {
+                (
+                    &s.metadata.time_system,
+                    s.metadata.time_scale,
+                    sun.source.as_path(),
+                    s.metadata.line,
+                )
+            }))
+            .chain(target.segments.iter().map(|s| {
+                (
+                    &s.metadata.time_system,
+                    s.metadata.time_scale,
+                    target.source.as_path(),
+                    s.metadata.line,
+                )
+            }));
         let uniform_needed = first_meta.time_scale.is_none();
         for (ts, scale, file, line) in all_ts {
             if (uniform_needed || scale.is_none()) && *ts != ts0 {
@@ -114,20 +135,34 @@ impl Mission {
         }
         for seg in &spacecraft.segments {
             let m = &seg.metadata;
-            if !m.ref_frame.eq_ignore_ascii_case(&frame) || !m.center_name.eq_ignore_ascii_case(&centre) {
-                return Err(incons(sc_file, m.line, "REF_FRAME", format!(
-                    "segment uses {} centred on {}, the first segment {} centred on {}",
-                    m.ref_frame, m.center_name, first_meta.ref_frame, first_meta.center_name
-                )));
+            if !m.ref_frame.eq_ignore_ascii_case(&frame)
+                || !m.center_name.eq_ignore_ascii_case(&centre)
+            {
+                return Err(incons(
+                    sc_file,
+                    m.line,
+                    "REF_FRAME",
+                    format!(
+                        "segment uses {} centred on {}, the first segment {} centred on {}",
+                        m.ref_frame, m.center_name, first_meta.ref_frame, first_meta.center_name
+                    ),
+                ));
             }
         }
         for seg in &sun.segments {
             let m = &seg.metadata;
-            if !m.ref_frame.eq_ignore_ascii_case(&frame) || !m.center_name.eq_ignore_ascii_case(&centre) {
-                return Err(incons(sun.source.as_path(), m.line, "REF_FRAME", format!(
-                    "Sun OEM uses {} centred on {}, the spacecraft OEM {} centred on {}",
-                    m.ref_frame, m.center_name, first_meta.ref_frame, first_meta.center_name
-                )));
+            if !m.ref_frame.eq_ignore_ascii_case(&frame)
+                || !m.center_name.eq_ignore_ascii_case(&centre)
+            {
+                return Err(incons(
+                    sun.source.as_path(),
+                    m.line,
+                    "REF_FRAME",
+                    format!(
+                        "Sun OEM uses {} centred on {}, the spacecraft OEM {} centred on {}",
+                        m.ref_frame, m.center_name, first_meta.ref_frame, first_meta.center_name
+                    ),
+                ));
             }
         }
         // Which AEM frame is {N}?
@@ -139,10 +174,15 @@ impl Mission {
             } else if m.ref_frame_b.eq_ignore_ascii_case(&frame) {
                 a_is_n.push(false);
             } else {
-                return Err(incons(target.source.as_path(), m.line, "REF_FRAME_A", format!(
-                    "neither REF_FRAME_A ({}) nor REF_FRAME_B ({}) is the OEM frame {}",
-                    m.ref_frame_a, m.ref_frame_b, first_meta.ref_frame
-                )));
+                return Err(incons(
+                    target.source.as_path(),
+                    m.line,
+                    "REF_FRAME_A",
+                    format!(
+                        "neither REF_FRAME_A ({}) nor REF_FRAME_B ({}) is the OEM frame {}",
+                        m.ref_frame_a, m.ref_frame_b, first_meta.ref_frame
+                    ),
+                ));
             }
         }
 
@@ -171,20 +211,44 @@ impl Mission {
                 .segments
                 .iter()
                 .find_map(|seg| seg.position_at(s.epoch))
-                .ok_or_else(|| incons(sc_file, s.line, "EPOCH", format!(
-                    "the Sun OEM {} does not cover this epoch", sun.source.display()
-                )))?;
+                .ok_or_else(|| {
+                    incons(
+                        sc_file,
+                        s.line,
+                        "EPOCH",
+                        format!(
+                            "the Sun OEM {} does not cover this epoch",
+                            sun.source.display()
+                        ),
+                    )
+                })?;
             let sun_n = Unit::try_new(sun_r, 1e-9).ok_or_else(|| {
-                incons(sun.source.as_path(), 0, "X", "Sun position is zero at a spacecraft epoch".into())
+                incons(
+                    sun.source.as_path(),
+                    0,
+                    "X",
+                    "Sun position is zero at a spacecraft epoch".into(),
+                )
             })?;
             let q_n_t = target
                 .segments
                 .iter()
                 .zip(&a_is_n)
-                .find_map(|(seg, a_is_n)| seg.attitude_at(s.epoch).map(|q| if *a_is_n { q } else { q.inverse() }))
-                .ok_or_else(|| incons(sc_file, s.line, "EPOCH", format!(
-                    "the target AEM {} does not cover this epoch", target.source.display()
-                )))?;
+                .find_map(|(seg, a_is_n)| {
+                    seg.attitude_at(s.epoch)
+                        .map(|q| if *a_is_n { q } else { q.inverse() })
+                })
+                .ok_or_else(|| {
+                    incons(
+                        sc_file,
+                        s.line,
+                        "EPOCH",
+                        format!(
+                            "the target AEM {} does not cover this epoch",
+                            target.source.display()
+                        ),
+                    )
+                })?;
             samples.push(MissionSample {
                 t: (s.epoch - e0).to_seconds(),
                 r_n: s.r,
@@ -235,12 +299,17 @@ impl Mission {
                 && s.v_n.iter().all(|x| x.is_finite())
                 && s.q_n_t.coords.iter().all(|x| x.is_finite())
                 && s.sun_n.iter().all(|x| x.is_finite())
-                && s.q_n_c.is_none_or(|q| q.coords.iter().all(|x| x.is_finite()));
+                && s.q_n_c
+                    .is_none_or(|q| q.coords.iter().all(|x| x.is_finite()));
             if !finite {
                 return Err(format!("sample {i} has a non-finite value"));
             }
             if i > 0 && s.t <= self.samples[i - 1].t {
-                return Err(format!("sample {i}: time {} is not after {}", s.t, self.samples[i - 1].t));
+                return Err(format!(
+                    "sample {i}: time {} is not after {}",
+                    s.t,
+                    self.samples[i - 1].t
+                ));
             }
         }
         Ok(())

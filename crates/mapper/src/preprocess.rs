@@ -122,24 +122,36 @@ impl Settings {
     pub fn validate(&self) -> Result<(), PreprocessError> {
         let pos = |x: f64| x.is_finite() && x > 0.0;
         if !pos(self.length_scale) {
-            return Err(PreprocessError::Settings(format!("length_scale {} must be positive and finite", self.length_scale)));
+            return Err(PreprocessError::Settings(format!(
+                "length_scale {} must be positive and finite",
+                self.length_scale
+            )));
         }
         match self.time_scale {
             TimeScale::Factor(f) if !pos(f) => {
-                return Err(PreprocessError::Settings(format!("time scale factor {f} must be positive and finite")))
+                return Err(PreprocessError::Settings(format!(
+                    "time scale factor {f} must be positive and finite"
+                )))
             }
             TimeScale::LegDuration(d) if !pos(d) => {
-                return Err(PreprocessError::Settings(format!("leg duration {d} s must be positive and finite")))
+                return Err(PreprocessError::Settings(format!(
+                    "leg duration {d} s must be positive and finite"
+                )))
             }
             _ => {}
         }
         if let Some(t) = self.manoeuvre_threshold {
             if !pos(t) {
-                return Err(PreprocessError::Settings(format!("manoeuvre_threshold {t} must be positive and finite")));
+                return Err(PreprocessError::Settings(format!(
+                    "manoeuvre_threshold {t} must be positive and finite"
+                )));
             }
         }
         if self.hemisphere_overlap > 1000 {
-            return Err(PreprocessError::Settings(format!("hemisphere_overlap {} is absurd (> 1000)", self.hemisphere_overlap)));
+            return Err(PreprocessError::Settings(format!(
+                "hemisphere_overlap {} is absurd (> 1000)",
+                self.hemisphere_overlap
+            )));
         }
         Ok(())
     }
@@ -195,7 +207,10 @@ pub struct Slice {
 
 /// |ᴺr × ᴺv| per sample, m²/s.
 pub fn angular_momentum(m: &Mission) -> Vec<f64> {
-    m.samples.iter().map(|s| s.r_n.cross(&s.v_n).norm()).collect()
+    m.samples
+        .iter()
+        .map(|s| s.r_n.cross(&s.v_n).norm())
+        .collect()
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -220,20 +235,28 @@ pub fn default_manoeuvre_threshold(m: &Mission) -> f64 {
     let mad = median(&mut dev);
     let mut hs = h.clone();
     let floor = 1e-4 * median(&mut hs);
-    (med + 20.0 * 1.4826 * mad).max(floor).max(f64::MIN_POSITIVE)
+    (med + 20.0 * 1.4826 * mad)
+        .max(floor)
+        .max(f64::MIN_POSITIVE)
 }
 
 /// Indices k where a manoeuvre cut lies between samples k−1 and k.
 pub fn manoeuvre_cuts(m: &Mission, threshold: f64) -> Vec<usize> {
     let h = angular_momentum(m);
-    (1..h.len()).filter(|&k| (h[k] - h[k - 1]).abs() > threshold).collect()
+    (1..h.len())
+        .filter(|&k| (h[k] - h[k - 1]).abs() > threshold)
+        .collect()
 }
 
 /// Hemisphere of mission sample `k` (sign of ᴺr · ᴺs); `None` if out of range.
 pub fn hemisphere_of(m: &Mission, k: usize) -> Option<Hemisphere> {
     let s = m.samples.get(k)?;
     let axis = s.q_n_t * m.spin_axis_t.into_inner();
-    Some(if s.r_n.dot(&axis) >= 0.0 { Hemisphere::North } else { Hemisphere::South })
+    Some(if s.r_n.dot(&axis) >= 0.0 {
+        Hemisphere::North
+    } else {
+        Hemisphere::South
+    })
 }
 
 /// Slices the mission at manoeuvres and hemisphere changes (see the module doc). An empty
@@ -243,7 +266,9 @@ pub fn slice(m: &Mission, settings: &Settings) -> Vec<Slice> {
     if n == 0 {
         return Vec::new();
     }
-    let thr = settings.manoeuvre_threshold.unwrap_or_else(|| default_manoeuvre_threshold(m));
+    let thr = settings
+        .manoeuvre_threshold
+        .unwrap_or_else(|| default_manoeuvre_threshold(m));
     let cuts = manoeuvre_cuts(m, thr);
     let mut pieces = Vec::new();
     let mut a = 0;
@@ -256,14 +281,31 @@ pub fn slice(m: &Mission, settings: &Settings) -> Vec<Slice> {
     let o = settings.hemisphere_overlap;
     let mut out = Vec::new();
     for (pi, &(pa, pb)) in pieces.iter().enumerate() {
-        let piece_start = if pi == 0 { CutReason::MissionStart } else { CutReason::Manoeuvre };
-        let piece_end = if pi + 1 == pieces.len() { CutReason::MissionEnd } else { CutReason::Manoeuvre };
+        let piece_start = if pi == 0 {
+            CutReason::MissionStart
+        } else {
+            CutReason::Manoeuvre
+        };
+        let piece_end = if pi + 1 == pieces.len() {
+            CutReason::MissionEnd
+        } else {
+            CutReason::Manoeuvre
+        };
         let mut start = pa;
         let mut start_reason = piece_start;
         for k in pa + 1..=pb {
             if hem[k] != hem[k - 1] {
                 out.push(Slice {
-                    range: (start.saturating_sub(if start_reason == CutReason::Hemisphere { o } else { 0 }).max(pa), (k - 1 + o).min(pb)),
+                    range: (
+                        start
+                            .saturating_sub(if start_reason == CutReason::Hemisphere {
+                                o
+                            } else {
+                                0
+                            })
+                            .max(pa),
+                        (k - 1 + o).min(pb),
+                    ),
                     core: (start, k - 1),
                     start_reason,
                     end_reason: CutReason::Hemisphere,
@@ -274,7 +316,16 @@ pub fn slice(m: &Mission, settings: &Settings) -> Vec<Slice> {
             }
         }
         out.push(Slice {
-            range: (start.saturating_sub(if start_reason == CutReason::Hemisphere { o } else { 0 }).max(pa), pb),
+            range: (
+                start
+                    .saturating_sub(if start_reason == CutReason::Hemisphere {
+                        o
+                    } else {
+                        0
+                    })
+                    .max(pa),
+                pb,
+            ),
             core: (start, pb),
             start_reason,
             end_reason: piece_end,
@@ -348,13 +399,21 @@ pub fn r_s_n(sun_n: &Unit<Vector3<f64>>, reference: &Unit<Vector3<f64>>) -> Opti
 
 /// Transport theorem: ˢv = R_S/N ᴺv − ω_{S/N} × ˢr, with `w_s_n` = ω of {S} relative to {N}
 /// expressed in {S} and ˢr = R_S/N ᴺr.
-pub fn transport(r_s_n: &Rotation3<f64>, w_s_n: &Vector3<f64>, r_n: &Vector3<f64>, v_n: &Vector3<f64>) -> Vector3<f64> {
+pub fn transport(
+    r_s_n: &Rotation3<f64>,
+    w_s_n: &Vector3<f64>,
+    r_n: &Vector3<f64>,
+    v_n: &Vector3<f64>,
+) -> Vector3<f64> {
     r_s_n * v_n - w_s_n.cross(&(r_s_n * r_n))
 }
 
 /// `R_N/C` per position (one leg), by the rule of `mode` (Auto is treated as OrbitDirection),
 /// see the module doc. `Err(k)` if position k is zero.
-pub fn camera_attitude(positions: &[Vector3<f64>], mode: AttitudeMode) -> Result<Vec<Rotation3<f64>>, usize> {
+pub fn camera_attitude(
+    positions: &[Vector3<f64>],
+    mode: AttitudeMode,
+) -> Result<Vec<Rotation3<f64>>, usize> {
     let n = positions.len();
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
@@ -366,7 +425,11 @@ pub fn camera_attitude(positions: &[Vector3<f64>], mode: AttitudeMode) -> Result
         let e1 = -r / rn;
         let nplane = || {
             let c = Vector3::z().cross(&e1);
-            if c.norm() < 1e-9 { Vector3::x() } else { c.normalize() }
+            if c.norm() < 1e-9 {
+                Vector3::x()
+            } else {
+                c.normalize()
+            }
         };
         let e2 = match mode {
             AttitudeMode::NPlane => nplane(),
@@ -381,11 +444,17 @@ pub fn camera_attitude(positions: &[Vector3<f64>], mode: AttitudeMode) -> Result
                     positions[k + 1] - positions[k - 1]
                 };
                 let perp = d - d.dot(&e1) * e1;
-                if d.norm() == 0.0 || perp.norm() <= 1e-9 * d.norm() { nplane() } else { perp.normalize() }
+                if d.norm() == 0.0 || perp.norm() <= 1e-9 * d.norm() {
+                    nplane()
+                } else {
+                    perp.normalize()
+                }
             }
         };
         let e3 = e1.cross(&e2);
-        out.push(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[e1, e2, e3])));
+        out.push(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            e1, e2, e3,
+        ])));
     }
     Ok(out)
 }
@@ -406,22 +475,40 @@ pub fn legs(m: &Mission, settings: &Settings) -> Result<Vec<Leg>, PreprocessErro
         let reference = ss[0].sun_n;
         let mut r_s_n_seq = Vec::with_capacity(ss.len());
         for (i, s) in ss.iter().enumerate() {
-            r_s_n_seq.push(r_s_n(&s.sun_n, &reference).ok_or(PreprocessError::Degenerate {
-                index: a + i,
-                what: "Sun direction opposite to the leg's reference Sun direction",
-            })?);
+            r_s_n_seq.push(
+                r_s_n(&s.sun_n, &reference).ok_or(PreprocessError::Degenerate {
+                    index: a + i,
+                    what: "Sun direction opposite to the leg's reference Sun direction",
+                })?,
+            );
         }
-        let given_c = matches!(settings.attitude, AttitudeMode::Auto) && ss.iter().all(|s| s.q_n_c.is_some());
+        let given_c =
+            matches!(settings.attitude, AttitudeMode::Auto) && ss.iter().all(|s| s.q_n_c.is_some());
         let r_n_c: Vec<Rotation3<f64>> = if given_c {
-            ss.iter().map(|s| s.q_n_c.map(|q| q.to_rotation_matrix()).unwrap_or_else(Rotation3::identity)).collect()
+            ss.iter()
+                .map(|s| {
+                    s.q_n_c
+                        .map(|q| q.to_rotation_matrix())
+                        .unwrap_or_else(Rotation3::identity)
+                })
+                .collect()
         } else {
             let pos: Vec<Vector3<f64>> = ss.iter().map(|s| s.r_n).collect();
-            camera_attitude(&pos, settings.attitude)
-                .map_err(|k| PreprocessError::Degenerate { index: a + k, what: "spacecraft at the target centre" })?
+            camera_attitude(&pos, settings.attitude).map_err(|k| PreprocessError::Degenerate {
+                index: a + k,
+                what: "spacecraft at the target centre",
+            })?
         };
-        let r_s_t: Vec<Rotation3<f64>> =
-            ss.iter().zip(&r_s_n_seq).map(|(s, rsn)| rsn * s.q_n_t.to_rotation_matrix()).collect();
-        let r_s_c: Vec<Rotation3<f64>> = r_n_c.iter().zip(&r_s_n_seq).map(|(rnc, rsn)| rsn * rnc).collect();
+        let r_s_t: Vec<Rotation3<f64>> = ss
+            .iter()
+            .zip(&r_s_n_seq)
+            .map(|(s, rsn)| rsn * s.q_n_t.to_rotation_matrix())
+            .collect();
+        let r_s_c: Vec<Rotation3<f64>> = r_n_c
+            .iter()
+            .zip(&r_s_n_seq)
+            .map(|(rnc, rsn)| rsn * rnc)
+            .collect();
         let w_n_s = angular_velocity(&r_s_n_seq, &t); // ω_{N/S} in {S}
         let w_s_t = angular_velocity(&r_s_t, &t);
         let w_s_c = angular_velocity(&r_s_c, &t);

@@ -14,8 +14,11 @@
 //! - Merit `φ(x) = f(x) + ρ Σ_all max(0, cⱼ(x))` (exact ℓ1 penalty); ratio test
 //!   `r = (φ(x) − φ(x+d)) / (φ(x) − m(d))`, accept when `r ≥ 0.1`; Δ doubles when `r > 0.75`
 //!   and the step hits the radius, and shrinks to `¼‖d‖∞` on rejection.
-//! - ρ starts at `initial_penalty` and is multiplied by 10 (up to `max_penalty`) while that
-//!   lowers the QP's total slack by more than 10 %.
+//! - ρ starts at `initial_penalty`; when a QP step leaves elastic slack, ρ is multiplied by 10
+//!   (up to `max_penalty`) until the model's violation decrease reaches a tenth of the decrease
+//!   the linearisation allows at all (steering rule of Byrd, Nocedal & Waltz). After a
+//!   slack-free step at a feasible point ρ is relaxed to `max(2‖λ‖∞, ½ρ, initial_penalty)`
+//!   (Powell), which keeps the ℓ1 merit exact while avoiding the Maratos effect of a huge ρ.
 //! - Hessian: damped BFGS (Powell, θ-damping at 0.2) of the Lagrangian with the QP
 //!   multipliers, initial scaling `yᵀy / sᵀy` (Shanno–Phua).
 //! - Gradients: analytic when [`Problem::gradients`] gives them, otherwise finite differences
@@ -101,7 +104,9 @@ pub struct SqpSettings {
     pub max_evaluations: usize,
     /// Feasibility tolerance on every constraint value (constraint units). Default 1e-6.
     pub feasibility_tolerance: f64,
-    /// Relative KKT tolerance (scaled variables). Default 1e-6.
+    /// Relative KKT tolerance (scaled variables). Default 1e-5: forward differences with the
+    /// default step give gradients good to about 1e-6 relative, so tighter values only burn
+    /// iterations on noise.
     pub kkt_tolerance: f64,
     /// Initial trust radius in scaled variables. Default 0.2.
     pub initial_trust_radius: f64,
@@ -130,7 +135,7 @@ impl Default for SqpSettings {
             max_iterations: 60,
             max_evaluations: 400,
             feasibility_tolerance: 1e-6,
-            kkt_tolerance: 1e-6,
+            kkt_tolerance: 1e-5,
             initial_trust_radius: 0.2,
             max_trust_radius: 1.0,
             min_trust_radius: 1e-9,
@@ -617,22 +622,37 @@ pub fn solve<P: Problem>(
             .solve()
         };
         let mut outcome = solve_qp(rho);
-        loop {
-            let slack = match outcome.solution() {
-                Some(st) => st.slacks.iter().sum::<f64>(),
-                None => break,
-            };
-            if slack <= 1e-12 || rho >= s.max_penalty {
-                break;
-            }
-            let r2 = (rho * 10.0).min(s.max_penalty);
-            let o2 = solve_qp(r2);
-            match o2.solution() {
-                Some(st2) if st2.slacks.iter().sum::<f64>() < 0.9 * slack => {
-                    rho = r2;
-                    outcome = o2;
+        // Penalty steering (after Byrd, Nocedal & Waltz): when the step leaves slack, raise ρ
+        // by 10× until the model's violation decrease is at least a tenth of the decrease
+        // achievable at all (the QP at the maximum penalty).
+        let viol_sel: f64 = vals.iter().map(|v| v.max(0.0)).sum();
+        let slack_of = |o: &QpOutcome<crate::qp::ElasticStep>| {
+            o.solution().map(|st| st.slacks.iter().sum::<f64>())
+        };
+        if let Some(t0) = slack_of(&outcome) {
+            if t0 > 1e-12 && rho < s.max_penalty {
+                let t_inf = slack_of(&solve_qp(s.max_penalty)).unwrap_or(0.0);
+                let mut t = t0;
+                while rho < s.max_penalty && viol_sel - t < 0.1 * (viol_sel - t_inf) - 1e-12 {
+                    rho = (rho * 10.0).min(s.max_penalty);
+                    outcome = solve_qp(rho);
+                    match slack_of(&outcome) {
+                        Some(v) => t = v,
+                        None => break,
+                    }
                 }
-                _ => break,
+            }
+        }
+        // Penalty relaxation (Powell): with a slack-free step, let ρ drift down towards
+        // 2‖λ‖∞ (never below `initial_penalty`), so a penalty raised far from feasibility does
+        // not throttle the steps along curved active constraints later (Maratos effect).
+        if let Some(st) = outcome.solution() {
+            if st.slacks.iter().sum::<f64>() <= 1e-12 && viol_sel <= s.feasibility_tolerance {
+                let lmax = st.multipliers.iter().copied().fold(0.0f64, f64::max);
+                let target = (2.0 * lmax).max(s.initial_penalty);
+                if target < rho {
+                    rho = target.max(0.5 * rho);
+                }
             }
         }
         let step = match outcome {
@@ -666,7 +686,6 @@ pub fn solve<P: Problem>(
             break SqpStatus::Converged;
         }
         let viol_all = violation(&cur.c);
-        let viol_sel: f64 = vals.iter().map(|v| v.max(0.0)).sum();
         let pred = rho * viol_sel - step.objective;
         let dnorm = inf_norm(&step.d);
         if pred <= 1e-14 * (1.0 + cur.f.abs()) || dnorm <= s.min_trust_radius {

@@ -149,7 +149,11 @@ struct Reconstructed {
     twist_t: Vector6<f64>,
 }
 
-fn reconstruct(robots: &[Gp12; 2], q: [&gp12_kin::Joints; 2], qdot: [&gp12_kin::Joints; 2]) -> Option<Reconstructed> {
+fn reconstruct(
+    robots: &[Gp12; 2],
+    q: [&gp12_kin::Joints; 2],
+    qdot: [&gp12_kin::Joints; 2],
+) -> Option<Reconstructed> {
     let mut poses = [Isometry3::identity(); 2];
     let mut twists = [Vector6::zeros(); 2];
     for r in 0..2 {
@@ -314,16 +318,7 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
             }
         }
         validate_sample(
-            s,
-            leg,
-            &rec,
-            &r_f_s,
-            &sun_g,
-            &omega,
-            &x,
-            delta_t,
-            &mut acc_t,
-            &mut acc_n,
+            s, leg, &rec, &r_f_s, &sun_g, &omega, &x, delta_t, &mut acc_t, &mut acc_n,
         );
 
         // Camera emulation and invariance.

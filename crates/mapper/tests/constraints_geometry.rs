@@ -57,7 +57,9 @@ fn capsule_distance_matches_parry_contact() {
         // Where the axes nearly touch, EPA's penetration depth is a different quantity.
         if seg > 1e-3 {
             assert!(
-                (ours - theirs).abs() < 1e-6,
+                // parry's GJK (separated) stops at a relative tolerance ~1e-5; its EPA
+                // (penetrating) is coarser.
+                (ours - theirs).abs() < if ours > 0.0 { 2e-5 } else { 2e-3 },
                 "case {k}: {ours} vs parry {theirs} ({a:?}, {b:?})"
             );
             checked += 1;
@@ -75,6 +77,33 @@ fn capsule_distance_matches_parry_contact() {
             assert!(
                 seg <= best + 1e-12 && best - seg < 0.05,
                 "case {k}: {seg} vs grid {best}"
+            );
+            // Exact independent oracle: the distance from a(s) to segment b is convex in s;
+            // golden-section search on s with the point-segment distance in closed form.
+            let pseg = |p: Point3<f64>| {
+                let d = b.b - b.a;
+                let t = if d.norm_squared() > 0.0 {
+                    ((p - b.a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (p - (b.a + d * t)).norm()
+            };
+            let g = |s: f64| pseg(a.a + (a.b - a.a) * s);
+            let (mut lo, mut hi) = (0.0f64, 1.0f64);
+            for _ in 0..200 {
+                let m1 = lo + (hi - lo) * 0.381_966_011_250_105;
+                let m2 = lo + (hi - lo) * 0.618_033_988_749_895;
+                if g(m1) <= g(m2) {
+                    hi = m2;
+                } else {
+                    lo = m1;
+                }
+            }
+            let exact = g(0.5 * (lo + hi)).min(g(0.0)).min(g(1.0));
+            assert!(
+                (seg - exact).abs() < 1e-9,
+                "case {k}: {seg} vs golden {exact}"
             );
         }
     }
@@ -277,7 +306,7 @@ fn check_state_agrees_with_the_optimiser_rows() {
         for (r, (x, y)) in a.iter().zip(&b).enumerate() {
             // Deep overlaps (robots through each other) are where EPA depth differs.
             if *x < 0.2 {
-                assert!((x - y).abs() < 1e-6, "row {r}: {x} vs {y}");
+                assert!((x - y).abs() < 2e-5, "row {r}: {x} vs {y}");
             }
         }
     }

@@ -22,7 +22,11 @@ fn rot(iso: &nalgebra::Isometry3<f64>) -> Matrix3<f64> {
 
 /// Matrix logarithm (axis·angle) of a rotation near the identity, via the skew part.
 fn log_small(r: &Matrix3<f64>) -> Vector3<f64> {
-    let w = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
     let s = w.norm();
     if s < 1e-300 {
         return w;
@@ -48,15 +52,23 @@ fn hand_computed_poses() {
     // x₃ = 0.5: target at lamp + beam · 1.1 m = (1.55, −0.4, 1.0).
     let c = core.commanded(&[0.0, 0.0, 0.5], 0).unwrap();
     let p_t = c.t_g_t.translation.vector;
-    assert!((p_t - Vector3::new(1.55, -0.4, 1.0)).norm() < 1e-15, "{p_t}");
+    assert!(
+        (p_t - Vector3::new(1.55, -0.4, 1.0)).norm() < 1e-15,
+        "{p_t}"
+    );
     // x₁ = 0: camera at target + ˢr.
     let p_c = c.t_g_c.translation.vector;
     assert!((p_c - Vector3::new(2.05, -0.4, 1.0)).norm() < 1e-15);
 
     // x₁ = π/2 about ᴳŝ = −y: x → z, z → −x.
-    let c = core.commanded(&[core::f64::consts::FRAC_PI_2, 0.0, 0.5], 0).unwrap();
+    let c = core
+        .commanded(&[core::f64::consts::FRAC_PI_2, 0.0, 0.5], 0)
+        .unwrap();
     let p_c = c.t_g_c.translation.vector;
-    assert!((p_c - Vector3::new(1.55, -0.4, 1.5)).norm() < 1e-15, "{p_c}");
+    assert!(
+        (p_c - Vector3::new(1.55, -0.4, 1.5)).norm() < 1e-15,
+        "{p_c}"
+    );
     // Attitude: R_G/C = Rot(−y, π/2) R_S/C.
     let rg = Matrix3::new(0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0);
     let expect = rg * leg.samples[0].r_s_c.matrix();
@@ -126,7 +138,11 @@ fn relative_geometry_is_invariant() {
             // ᵀr_C from the room equals ᵀr_C of the leg.
             let t_r = r_g_t.transpose() * (c.t_g_c.translation.vector - c.t_g_t.translation.vector);
             let t_r_leg = s.r_s_t.matrix().transpose() * s.r_s;
-            assert!((t_r - t_r_leg).norm() < 1e-15 * 10.0, "{}", (t_r - t_r_leg).norm());
+            assert!(
+                (t_r - t_r_leg).norm() < 1e-15 * 10.0,
+                "{}",
+                (t_r - t_r_leg).norm()
+            );
             // R_T/C unchanged.
             let a = r_g_t.transpose() * r_g_c;
             let b = s.r_s_t.matrix().transpose() * s.r_s_c.matrix();
@@ -225,7 +241,11 @@ fn x1_is_periodic() {
     let x = [0.9, 0.015, 0.6];
     let a = eval(&core, &x, None);
     let b = eval(&core, &[x[0] + core::f64::consts::TAU, x[1], x[2]], None);
-    let c = eval(&core, &[x[0] - 2.0 * core::f64::consts::TAU, x[1], x[2]], None);
+    let c = eval(
+        &core,
+        &[x[0] - 2.0 * core::f64::consts::TAU, x[1], x[2]],
+        None,
+    );
     for other in [&b, &c] {
         for (sa, sb) in a.samples.iter().zip(&other.samples) {
             for r in 0..2 {
@@ -273,7 +293,8 @@ fn capacity_is_reused() {
     let ptr = out.samples.as_ptr();
     let cap = out.samples.capacity();
     core.evaluate(&[2.0, 0.01, 0.7], None, &mut out).unwrap();
-    core.evaluate(&[2.0, 0.01, 0.7], Some(&[0, 5, 9]), &mut out).unwrap();
+    core.evaluate(&[2.0, 0.01, 0.7], Some(&[0, 5, 9]), &mut out)
+        .unwrap();
     assert_eq!(out.samples.len(), 3);
     assert_eq!(out.samples.as_ptr(), ptr);
     assert_eq!(out.samples.capacity(), cap);
@@ -299,7 +320,10 @@ fn bad_inputs_are_errors() {
     );
     let mut empty = leg.clone();
     empty.samples.clear();
-    assert!(matches!(MapperCore::new(&f, &empty), Err(MapError::EmptyLeg)));
+    assert!(matches!(
+        MapperCore::new(&f, &empty),
+        Err(MapError::EmptyLeg)
+    ));
     let mut nan = leg.clone();
     nan.samples[7].v_s.x = f64::INFINITY;
     assert!(matches!(
@@ -308,5 +332,8 @@ fn bad_inputs_are_errors() {
     ));
     let mut bad = f.clone();
     bad.lamp.beam = [0.0, 2.0, 0.0];
-    assert!(matches!(MapperCore::new(&bad, &leg), Err(MapError::Facility(_))));
+    assert!(matches!(
+        MapperCore::new(&bad, &leg),
+        Err(MapError::Facility(_))
+    ));
 }

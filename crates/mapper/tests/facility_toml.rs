@@ -54,8 +54,9 @@ fn replace_once(text: &str, from: &str, to: &str) -> String {
     text.replacen(from, to, 1)
 }
 
-fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+fn line_of(text: &str, key: &str) -> usize {
+    let prefix = format!("{key} = ");
+    text.lines().position(|l| l.starts_with(&prefix)).unwrap() + 1
 }
 
 #[test]
@@ -77,7 +78,10 @@ fn unknown_key_is_named_with_line() {
 #[test]
 fn missing_and_mistyped_keys() {
     let text = Facility::raffaello().to_toml();
-    let line = text.lines().find(|l| l.starts_with("max_distance_m")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("max_distance_m"))
+        .unwrap();
     let bad = text.replace(&format!("{line}\n"), "");
     let e = Facility::from_toml_str(&bad, "f.toml").unwrap_err();
     assert_eq!(e.kind(), FacilityErrorKind::MissingKey);
@@ -93,11 +97,31 @@ fn missing_and_mistyped_keys() {
 fn invalid_values_are_named() {
     let text = Facility::raffaello().to_toml();
     let cases = [
-        ("beam = [0.0, 1.0, 0.0]", "beam = [0.0, 1.1, 0.0]", "lamp.beam", "beam"),
-        ("ceiling_z = 2.25", "ceiling_z = 0.05", "room.ceiling_z", "ceiling_z"),
+        (
+            "beam = [0.0, 1.0, 0.0]",
+            "beam = [0.0, 1.1, 0.0]",
+            "lamp.beam",
+            "beam",
+        ),
+        (
+            "ceiling_z = 2.25",
+            "ceiling_z = 0.05",
+            "room.ceiling_z",
+            "ceiling_z",
+        ),
         ("west_x = 3.5", "west_x = -2.0", "room.west_x", "west_x"),
-        ("max_distance_m = 2.2", "max_distance_m = 0.0", "target_range.max_distance_m", "max_distance_m"),
-        ("support_radius_m = 0.02", "support_radius_m = -0.02", "mockup.support_radius_m", "support_radius_m"),
+        (
+            "max_distance_m = 2.2",
+            "max_distance_m = 0.0",
+            "target_range.max_distance_m",
+            "max_distance_m",
+        ),
+        (
+            "support_radius_m = 0.02",
+            "support_radius_m = -0.02",
+            "mockup.support_radius_m",
+            "support_radius_m",
+        ),
         ("fx_px = ", "fx_px = -1.0 #", "camera.fx_px", "fx_px"),
     ];
     for (from, to, key, needle) in cases {
@@ -146,7 +170,9 @@ fn robot_models_place_bases_and_tools() {
     let f = Facility::raffaello();
     let home = [0.0; 6];
     // GP12₂ faces GP12₁: its J6 origin at home is 0.895 m towards −x from its base.
-    let r2 = f.robot(1, Hemisphere::North).with_tool(Isometry3::identity());
+    let r2 = f
+        .robot(1, Hemisphere::North)
+        .with_tool(Isometry3::identity());
     let p = fk(&r2, &home).unwrap().points[5];
     let expect = Vector3::new(2.1118 - 0.895, -0.1710, 0.0132 + 1.264);
     assert!((p.coords - expect).norm() < 1e-12, "{p}");
@@ -154,7 +180,9 @@ fn robot_models_place_bases_and_tools() {
     assert_eq!(r2.limits.speed[5], 12.2);
     // Camera: boresight C x along the flange approach axis, optical centre 0.15 m out.
     let r1 = f.robot(0, Hemisphere::North);
-    let flange = fk(&r1.with_tool(Isometry3::identity()), &home).unwrap().t_g_ee;
+    let flange = fk(&r1.with_tool(Isometry3::identity()), &home)
+        .unwrap()
+        .t_g_ee;
     let cam = fk(&r1, &home).unwrap().t_g_ee;
     let z_flange = flange.rotation * Vector3::z();
     assert!((cam.rotation * Vector3::x() - z_flange).norm() < 1e-12);
@@ -193,6 +221,16 @@ fn targets_on_the_beam_are_reachable_by_gp12_2() {
             },
         )
         .unwrap();
-        assert!(sol.reach_margin < -0.05, "x3 = {x3}: margin {}", sol.reach_margin);
+        assert!(
+            sol.reach_margin < -0.05,
+            "x3 = {x3}: margin {}",
+            sol.reach_margin
+        );
     }
+}
+
+#[test]
+#[ignore = "prints the default TOML"]
+fn print_default() {
+    println!("{}", Facility::raffaello().to_toml());
 }

@@ -212,9 +212,9 @@ fn periodic_x1_wraps_to_the_optimum_across_two_pi() {
             periodic: [true, false, false],
             scale: [1.0; 3],
         },
-        // A periodic constraint too: cos(x₀) ≤ 0.999 is inactive at 6.2 (cos 6.2 ≈ 0.9965).
+        // A periodic constraint too, only active near x₀ = 3 (away from the path).
         f: |x, c| {
-            c[0] = x[0].cos() - 0.999;
+            c[0] = (x[0] - 3.0).cos() - 0.99;
             1.0 - (x[0] - 6.2).cos() + x[1] * x[1] + x[2] * x[2]
         },
         grad: None,

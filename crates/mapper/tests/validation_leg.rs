@@ -3,7 +3,7 @@
 //! order, camera emulation in pixels, invariance of illumination and distances; and a
 //! corrupted plan that the validation catches.
 
-use mapper::core::{CircularLeg, MapperCore};
+use mapper::core::{max_joint_step, CircularLeg, MapperCore};
 use mapper::eval::{LegEval, X};
 use mapper::facility::Facility;
 use mapper::leg::Leg;
@@ -14,13 +14,12 @@ use rand_chacha::ChaCha8Rng;
 /// An x where both robots reach every (checked) sample without damping, by a coarse scan.
 fn feasible_x(f: &Facility, leg: &Leg) -> X {
     let core = MapperCore::new(f, leg).unwrap();
-    let idx: Vec<usize> = (0..leg.samples.len()).step_by(10).collect();
     let mut out = LegEval::default();
     let mut best: Option<(f64, X)> = None;
     for k in 0..36 {
         for x3 in [0.45, 0.6, 0.75] {
             let x = [k as f64 * core::f64::consts::TAU / 36.0, 0.0, x3];
-            core.evaluate(&x, Some(&idx), &mut out).unwrap();
+            core.evaluate(&x, None, &mut out).unwrap();
             let mut worst = f64::NEG_INFINITY;
             let mut ok = true;
             for s in &out.samples {
@@ -29,6 +28,7 @@ fn feasible_x(f: &Facility, leg: &Leg) -> X {
                     ok &= !r.damped && r.q[4].abs() > 0.1;
                 }
             }
+            ok &= max_joint_step(&out).iter().all(|&d| d < 0.2);
             if ok && worst < -0.02 && best.is_none_or(|(b, _)| worst < b) {
                 best = Some((worst, x));
             }
@@ -107,8 +107,10 @@ fn robotics_validation_converges_at_second_order() {
         let rep = validate_leg(&f, &leg, &eval);
         let worst = |a: [f64; 6]| a.iter().copied().fold(0.0, f64::max);
         errs.push((
-            worst(rep.robotics[0].qdot_vs_central_rad_s).max(worst(rep.robotics[1].qdot_vs_central_rad_s)),
-            worst(rep.robotics[0].integrated_vs_ik_rad).max(worst(rep.robotics[1].integrated_vs_ik_rad)),
+            worst(rep.robotics[0].qdot_vs_central_rad_s)
+                .max(worst(rep.robotics[1].qdot_vs_central_rad_s)),
+            worst(rep.robotics[0].integrated_vs_ik_rad)
+                .max(worst(rep.robotics[1].integrated_vs_ik_rad)),
         ));
     }
     let (c0, i0) = errs[0];
@@ -116,7 +118,11 @@ fn robotics_validation_converges_at_second_order() {
     assert!(c0 > 0.0 && i0 > 0.0);
     assert!(c0 < 1e-3 && i0 < 1e-3, "{errs:?}");
     assert!(c0 / c1 > 3.0 && c0 / c1 < 5.0, "central ratio {}", c0 / c1);
-    assert!(i0 / i1 > 3.0 && i0 / i1 < 5.0, "trapezoid ratio {}", i0 / i1);
+    assert!(
+        i0 / i1 > 3.0 && i0 / i1 < 5.0,
+        "trapezoid ratio {}",
+        i0 / i1
+    );
 }
 
 #[test]
@@ -173,9 +179,17 @@ fn unusable_inputs_are_reported_not_panicked() {
     let leg = CircularLeg::default().build();
     let mut eval = LegEval::default();
     let core = MapperCore::new(&f, &leg).unwrap();
-    core.evaluate(&[0.0, 0.0, 0.6], Some(&[0, 1, 2]), &mut eval).unwrap();
+    core.evaluate(&[0.0, 0.0, 0.6], Some(&[0, 1, 2]), &mut eval)
+        .unwrap();
     eval.samples[1].index = 10_000;
     let rep = validate_leg(&f, &leg, &eval);
     assert_eq!(rep.skipped_samples, 1);
     assert_eq!(rep.samples, 2);
+}
+
+#[test]
+#[ignore = "prints a report"]
+fn print_report() {
+    let (_, _, _, rep) = run(&CircularLeg::default());
+    println!("{}", serde_json::to_string_pretty(&rep).unwrap());
 }

@@ -67,5 +67,8 @@ pub fn mounted(robot: Gp12) -> Gp12 {
 
 /// Distance between two joint vectors, max-abs, rad.
 pub fn joint_dist(a: &Joints, b: &Joints) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }

@@ -25,10 +25,18 @@ use nalgebra::{Quaternion, UnitQuaternion};
 
 use super::kvn::{self, Item};
 use super::oem::data_values;
-use super::{block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch, time_system};
+use super::{
+    block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch,
+    time_system,
+};
 use crate::input_error::{InputError, InputErrorKind, Result, QUATERNION_NORM_TOLERANCE};
 
-const HEADER_KEYS: &[&str] = &["CCSDS_AEM_VERS", "CREATION_DATE", "ORIGINATOR", "MESSAGE_ID"];
+const HEADER_KEYS: &[&str] = &[
+    "CCSDS_AEM_VERS",
+    "CREATION_DATE",
+    "ORIGINATOR",
+    "MESSAGE_ID",
+];
 const META_KEYS: &[&str] = &[
     "OBJECT_NAME",
     "OBJECT_ID",
@@ -160,10 +168,20 @@ impl Aem {
                     segments.push(parse_segment(&lines, &mut pos, l.no, v2, file)?);
                 }
                 Item::Keyword { key, .. } => {
-                    return Err(InputError::new(file, l.no, "", InputErrorKind::UnknownKeyword((*key).into())))
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "",
+                        InputErrorKind::UnknownKeyword((*key).into()),
+                    ))
                 }
                 _ => {
-                    return Err(InputError::new(file, l.no, "META_START", InputErrorKind::MissingKeyword("META_START")))
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "META_START",
+                        InputErrorKind::MissingKeyword("META_START"),
+                    ))
                 }
             }
         }
@@ -185,7 +203,13 @@ impl Aem {
     }
 }
 
-fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2: bool, file: &Path) -> Result<AemSegment> {
+fn parse_segment(
+    lines: &[kvn::Line<'_>],
+    pos: &mut usize,
+    meta_line: usize,
+    v2: bool,
+    file: &Path,
+) -> Result<AemSegment> {
     let block = read_block(lines, pos, META_KEYS, Some("META_STOP"), meta_line, file)?;
     let text_of = |k: &'static str| -> Result<String> { Ok(block.require(k, file)?.0.to_string()) };
     let object_name = text_of("OBJECT_NAME")?;
@@ -204,11 +228,21 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
     let stop = block_epoch(&block, "STOP_TIME", scale, file)?;
     check_time_order(
         &block,
-        &[("START_TIME", start), ("USEABLE_START_TIME", ustart), ("USEABLE_STOP_TIME", ustop), ("STOP_TIME", stop)],
+        &[
+            ("START_TIME", start),
+            ("USEABLE_START_TIME", ustart),
+            ("USEABLE_STOP_TIME", ustop),
+            ("STOP_TIME", stop),
+        ],
         file,
     )?;
     let (Some(start_time), Some(stop_time)) = (start, stop) else {
-        return Err(InputError::new(file, meta_line, "START_TIME", InputErrorKind::MissingKeyword("START_TIME")));
+        return Err(InputError::new(
+            file,
+            meta_line,
+            "START_TIME",
+            InputErrorKind::MissingKeyword("START_TIME"),
+        ));
     };
     // Values per record after the epoch.
     let count = match (v2, attitude_type.as_str()) {
@@ -230,7 +264,14 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
     };
     let attitude_dir = match block.get("ATTITUDE_DIR") {
         None if v2 => AttitudeDir::A2B,
-        None => return Err(InputError::new(file, meta_line, "ATTITUDE_DIR", InputErrorKind::MissingKeyword("ATTITUDE_DIR"))),
+        None => {
+            return Err(InputError::new(
+                file,
+                meta_line,
+                "ATTITUDE_DIR",
+                InputErrorKind::MissingKeyword("ATTITUDE_DIR"),
+            ))
+        }
         Some((v, line)) => match v.to_ascii_uppercase().as_str() {
             "A2B" => AttitudeDir::A2B,
             "B2A" => AttitudeDir::B2A,
@@ -246,16 +287,22 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
     };
     let quaternion_order = match (v2, block.get("QUATERNION_TYPE")) {
         (true, None) => QuaternionOrder::ScalarLast,
-        (true, Some((_, line))) => {
+        (true, Some((_, line))) => return Err(InputError::new(
+            file,
+            line,
+            "QUATERNION_TYPE",
+            InputErrorKind::Inconsistent(
+                "QUATERNION_TYPE is an AEM 1.0 keyword; AEM 2.0 quaternions are always Q1 Q2 Q3 QC"
+                    .into(),
+            ),
+        )),
+        (false, None) => {
             return Err(InputError::new(
                 file,
-                line,
+                meta_line,
                 "QUATERNION_TYPE",
-                InputErrorKind::Inconsistent("QUATERNION_TYPE is an AEM 1.0 keyword; AEM 2.0 quaternions are always Q1 Q2 Q3 QC".into()),
+                InputErrorKind::MissingKeyword("QUATERNION_TYPE"),
             ))
-        }
-        (false, None) => {
-            return Err(InputError::new(file, meta_line, "QUATERNION_TYPE", InputErrorKind::MissingKeyword("QUATERNION_TYPE")))
         }
         (false, Some((v, line))) => match v.to_ascii_uppercase().as_str() {
             "FIRST" => QuaternionOrder::ScalarFirst,
@@ -290,20 +337,38 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
     // DATA_START ... DATA_STOP
     loop {
         match lines.get(*pos) {
-            None => return Err(InputError::new(file, meta_line, "DATA_START", InputErrorKind::MissingKeyword("DATA_START"))),
+            None => {
+                return Err(InputError::new(
+                    file,
+                    meta_line,
+                    "DATA_START",
+                    InputErrorKind::MissingKeyword("DATA_START"),
+                ))
+            }
             Some(l) if matches!(l.item, Item::Comment) => *pos += 1,
             Some(l) => match &l.item {
                 Item::Bare(t) if t.len() == 1 && t[0] == "DATA_START" => {
                     *pos += 1;
                     break;
                 }
-                _ => return Err(InputError::new(file, l.no, "DATA_START", InputErrorKind::MissingKeyword("DATA_START"))),
+                _ => {
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "DATA_START",
+                        InputErrorKind::MissingKeyword("DATA_START"),
+                    ))
+                }
             },
         }
     }
     let fields: [&'static str; 8] = match quaternion_order {
-        QuaternionOrder::ScalarFirst => ["QC", "Q1", "Q2", "Q3", "QC_DOT", "Q1_DOT", "Q2_DOT", "Q3_DOT"],
-        QuaternionOrder::ScalarLast => ["Q1", "Q2", "Q3", "QC", "Q1_DOT", "Q2_DOT", "Q3_DOT", "QC_DOT"],
+        QuaternionOrder::ScalarFirst => [
+            "QC", "Q1", "Q2", "Q3", "QC_DOT", "Q1_DOT", "Q2_DOT", "Q3_DOT",
+        ],
+        QuaternionOrder::ScalarLast => [
+            "Q1", "Q2", "Q3", "QC", "Q1_DOT", "Q2_DOT", "Q3_DOT", "QC_DOT",
+        ],
     };
     let mut records: Vec<AttitudeRecord> = Vec::new();
     loop {
@@ -319,11 +384,21 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
         match &l.item {
             Item::Comment => {}
             Item::Keyword { key, .. } => {
-                return Err(InputError::new(file, l.no, "", InputErrorKind::UnknownKeyword((*key).into())))
+                return Err(InputError::new(
+                    file,
+                    l.no,
+                    "",
+                    InputErrorKind::UnknownKeyword((*key).into()),
+                ))
             }
             Item::Bare(t) if t.len() == 1 && t[0] == "DATA_STOP" => break,
             Item::Bare(t) if is_marker(t) => {
-                return Err(InputError::new(file, l.no, "DATA_STOP", InputErrorKind::Truncated("DATA_STOP")))
+                return Err(InputError::new(
+                    file,
+                    l.no,
+                    "DATA_STOP",
+                    InputErrorKind::Truncated("DATA_STOP"),
+                ))
             }
             Item::Bare(t) => {
                 let epoch_text = t[0];
@@ -348,7 +423,12 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
                 let q = Quaternion::new(w, x, y, z);
                 let norm = q.norm();
                 if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-                    return Err(InputError::new(file, l.no, fields[0], InputErrorKind::NonUnitQuaternion { norm }));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        fields[0],
+                        InputErrorKind::NonUnitQuaternion { norm },
+                    ));
                 }
                 let q = UnitQuaternion::new_normalize(q);
                 let q_a_b = match attitude_dir {
@@ -361,7 +441,10 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
                             file,
                             l.no,
                             "EPOCH",
-                            InputErrorKind::NonMonotonic { epoch: epoch_text.into(), previous_line: prev.line },
+                            InputErrorKind::NonMonotonic {
+                                epoch: epoch_text.into(),
+                                previous_line: prev.line,
+                            },
                         ));
                     }
                     if epoch == prev.epoch {
@@ -372,23 +455,39 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, v2:
                             file,
                             l.no,
                             "EPOCH",
-                            InputErrorKind::DuplicateEpoch { epoch: epoch_text.into(), previous_line: prev.line },
+                            InputErrorKind::DuplicateEpoch {
+                                epoch: epoch_text.into(),
+                                previous_line: prev.line,
+                            },
                         ));
                     }
                 }
-                records.push(AttitudeRecord { epoch, line: l.no, q_a_b });
+                records.push(AttitudeRecord {
+                    epoch,
+                    line: l.no,
+                    q_a_b,
+                });
             }
         }
     }
     if records.is_empty() {
-        return Err(InputError::new(file, meta_line, "DATA", InputErrorKind::MissingKeyword("attitude data lines")));
+        return Err(InputError::new(
+            file,
+            meta_line,
+            "DATA",
+            InputErrorKind::MissingKeyword("attitude data lines"),
+        ));
     }
     Ok(AemSegment { metadata, records })
 }
 
 /// Spherical linear interpolation on the shorter arc, never panicking (nlerp for nearly equal
 /// rotations).
-pub(crate) fn slerp(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, s: f64) -> UnitQuaternion<f64> {
+pub(crate) fn slerp(
+    a: &UnitQuaternion<f64>,
+    b: &UnitQuaternion<f64>,
+    s: f64,
+) -> UnitQuaternion<f64> {
     let qa = a.quaternion();
     let mut qb = *b.quaternion();
     let mut d = qa.dot(&qb);

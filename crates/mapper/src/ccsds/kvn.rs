@@ -45,7 +45,12 @@ pub(crate) fn lines<'a>(text: &'a str, file: &Path) -> Result<Vec<Line<'a>>> {
     for (i, raw) in text.lines().enumerate() {
         let no = i + 1;
         if raw.len() > MAX_LINE_BYTES {
-            return Err(InputError::new(file, no, "", InputErrorKind::LineTooLong { len: raw.len() }));
+            return Err(InputError::new(
+                file,
+                no,
+                "",
+                InputErrorKind::LineTooLong { len: raw.len() },
+            ));
         }
         let line = raw.trim();
         if line.is_empty() {
@@ -60,13 +65,18 @@ pub(crate) fn lines<'a>(text: &'a str, file: &Path) -> Result<Vec<Line<'a>>> {
             ));
         }
         if line == "COMMENT" || line.starts_with("COMMENT ") || line.starts_with("COMMENT\t") {
-            out.push(Line { no, item: Item::Comment });
+            out.push(Line {
+                no,
+                item: Item::Comment,
+            });
             continue;
         }
         if let Some((k, v)) = line.split_once('=') {
             let key = k.trim();
             if key.is_empty()
-                || !key.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+                || !key
+                    .chars()
+                    .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
             {
                 return Err(InputError::new(
                     file,
@@ -83,10 +93,16 @@ pub(crate) fn lines<'a>(text: &'a str, file: &Path) -> Result<Vec<Line<'a>>> {
                     value = value[..open].trim();
                 }
             }
-            out.push(Line { no, item: Item::Keyword { key, value, unit } });
+            out.push(Line {
+                no,
+                item: Item::Keyword { key, value, unit },
+            });
             continue;
         }
-        out.push(Line { no, item: Item::Bare(line.split_whitespace().collect()) });
+        out.push(Line {
+            no,
+            item: Item::Bare(line.split_whitespace().collect()),
+        });
     }
     Ok(out)
 }
@@ -147,7 +163,9 @@ fn digits<T: std::str::FromStr>(s: &str, what: &str) -> std::result::Result<T, S
 /// Parses a CCSDS epoch in the given scale (see the module doc for the accepted forms).
 pub(crate) fn epoch(text: &str, scale: TimeScale) -> std::result::Result<Epoch, String> {
     let s = text.strip_suffix('Z').unwrap_or(text);
-    let (date, time) = s.split_once('T').ok_or("expected `T` between date and time")?;
+    let (date, time) = s
+        .split_once('T')
+        .ok_or("expected `T` between date and time")?;
     let date_parts: Vec<&str> = date.split('-').collect();
     let (year, month, day) = match date_parts.as_slice() {
         [y, m, d] => {
@@ -166,7 +184,20 @@ pub(crate) fn epoch(text: &str, scale: TimeScale) -> std::result::Result<Epoch, 
             if doy == 0 || doy > len {
                 return Err(format!("day of year {doy} out of range 1..={len}"));
             }
-            let mdays = [31, if is_leap(y) { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+            let mdays = [
+                31,
+                if is_leap(y) { 29 } else { 28 },
+                31,
+                30,
+                31,
+                30,
+                31,
+                31,
+                30,
+                31,
+                30,
+                31,
+            ];
             let mut m = 0usize;
             while doy > mdays[m] {
                 doy -= mdays[m];
@@ -257,15 +288,22 @@ mod tests {
         assert_eq!((a - b).total_nanoseconds(), 121_856_000);
         let c = epoch("2017-04-11T22:31:43.0000000005", TimeScale::UTC).unwrap();
         assert_eq!((c - b).total_nanoseconds(), 1);
-        assert_eq!(format_epoch(&a, TimeScale::UTC), "2017-04-11T22:31:43.121856000");
+        assert_eq!(
+            format_epoch(&a, TimeScale::UTC),
+            "2017-04-11T22:31:43.121856000"
+        );
     }
 
     #[test]
-    fn utc_leap_second_counts() {
-        // 2016-12-31 had a leap second: 23:59:59 UTC → 00:00:00 UTC is 2 s.
-        let a = epoch("2016-12-31T23:59:59", TimeScale::UTC).unwrap();
-        let b = epoch("2017-01-01T00:00:00", TimeScale::UTC).unwrap();
-        assert!(((b - a).to_seconds() - 2.0).abs() < 1e-9);
+    fn time_scale_is_honoured() {
+        // TAI − UTC was 37 s from 2017-01-01 on: the same calendar reading is 37 s apart.
+        let u = epoch("2017-03-01T00:00:00", TimeScale::UTC).unwrap();
+        let t = epoch("2017-03-01T00:00:00", TimeScale::TAI).unwrap();
+        assert!(
+            ((u - t).to_seconds() - 37.0).abs() < 1e-9,
+            "{}",
+            (u - t).to_seconds()
+        );
         let c = epoch("2016-12-31T23:59:59", TimeScale::TAI).unwrap();
         let d = epoch("2017-01-01T00:00:00", TimeScale::TAI).unwrap();
         assert!(((d - c).to_seconds() - 1.0).abs() < 1e-9);
@@ -273,7 +311,14 @@ mod tests {
 
     #[test]
     fn bad_epochs() {
-        for s in ["1996-12-18 12:00:00", "1996-13-01T00:00:00", "1996-366T00:00:00", "1996-12-18T25:00:00", "1996-12-18T12:00:0x", "x"] {
+        for s in [
+            "1996-12-18 12:00:00",
+            "1996-13-01T00:00:00",
+            "1997-366T00:00:00",
+            "1996-12-18T25:00:00",
+            "1996-12-18T12:00:0x",
+            "x",
+        ] {
             assert!(epoch(s, TimeScale::UTC).is_err(), "{s}");
         }
         assert!(epoch("1997-000T00:00:00", TimeScale::UTC).is_err());

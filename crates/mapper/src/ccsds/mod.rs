@@ -19,8 +19,8 @@
 //!
 //! Epochs are [`hifitime::Epoch`]s in the file's `TIME_SYSTEM` (see [`kvn`] for the forms).
 
-pub(crate) mod kvn;
 mod aem;
+pub(crate) mod kvn;
 mod oem;
 
 pub use aem::{Aem, AemMetadata, AemSegment, AttitudeDir, AttitudeRecord, QuaternionOrder};
@@ -55,8 +55,9 @@ impl<'a> Block<'a> {
     }
 
     pub(crate) fn require(&self, key: &'static str, file: &Path) -> Result<(&'a str, usize)> {
-        self.get(key)
-            .ok_or_else(|| InputError::new(file, self.line, key, InputErrorKind::MissingKeyword(key)))
+        self.get(key).ok_or_else(|| {
+            InputError::new(file, self.line, key, InputErrorKind::MissingKeyword(key))
+        })
     }
 }
 
@@ -70,7 +71,10 @@ pub(crate) fn read_block<'a>(
     start_line: usize,
     file: &Path,
 ) -> Result<Block<'a>> {
-    let mut block = Block { entries: Vec::new(), line: start_line };
+    let mut block = Block {
+        entries: Vec::new(),
+        line: start_line,
+    };
     loop {
         let Some(l) = lines.get(*pos) else {
             return match end {
@@ -95,10 +99,20 @@ pub(crate) fn read_block<'a>(
                     ));
                 };
                 if let Some(u) = unit {
-                    return Err(InputError::new(file, l.no, k, InputErrorKind::UnknownUnit((*u).into())));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        k,
+                        InputErrorKind::UnknownUnit((*u).into()),
+                    ));
                 }
                 if block.get(k).is_some() {
-                    return Err(InputError::new(file, l.no, k, InputErrorKind::DuplicateKeyword(k.into())));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        k,
+                        InputErrorKind::DuplicateKeyword(k.into()),
+                    ));
                 }
                 block.entries.push((k, value, l.no));
             }
@@ -147,7 +161,9 @@ pub(crate) fn read_header<'a>(
                     file,
                     lines[0].no,
                     version_key,
-                    InputErrorKind::UnsupportedVersion(format!("{v} (this reader supports 1.0 and 2.0)")),
+                    InputErrorKind::UnsupportedVersion(format!(
+                        "{v} (this reader supports 1.0 and 2.0)"
+                    )),
                 ));
             }
         }
@@ -194,7 +210,15 @@ pub(crate) fn block_epoch(
     match block.get(key) {
         None => Ok(None),
         Some((v, line)) => kvn::epoch(v, scale).map(Some).map_err(|reason| {
-            InputError::new(file, line, key, InputErrorKind::Epoch { text: v.to_string(), reason })
+            InputError::new(
+                file,
+                line,
+                key,
+                InputErrorKind::Epoch {
+                    text: v.to_string(),
+                    reason,
+                },
+            )
         }),
     }
 }
@@ -205,8 +229,10 @@ pub(crate) fn check_time_order(
     times: &[(&'static str, Option<Epoch>)],
     file: &Path,
 ) -> Result<()> {
-    let present: Vec<(&'static str, Epoch)> =
-        times.iter().filter_map(|(k, e)| e.map(|e| (*k, e))).collect();
+    let present: Vec<(&'static str, Epoch)> = times
+        .iter()
+        .filter_map(|(k, e)| e.map(|e| (*k, e)))
+        .collect();
     for w in present.windows(2) {
         if w[1].1 < w[0].1 {
             let line = block.get(w[1].0).map_or(block.line, |x| x.1);
@@ -222,9 +248,22 @@ pub(crate) fn check_time_order(
 }
 
 /// A record's epoch text → `Epoch`, with the error naming field `EPOCH`.
-pub(crate) fn record_epoch(text: &str, scale: TimeScale, line: usize, file: &Path) -> Result<Epoch> {
+pub(crate) fn record_epoch(
+    text: &str,
+    scale: TimeScale,
+    line: usize,
+    file: &Path,
+) -> Result<Epoch> {
     kvn::epoch(text, scale).map_err(|reason| {
-        InputError::new(file, line, "EPOCH", InputErrorKind::Epoch { text: text.to_string(), reason })
+        InputError::new(
+            file,
+            line,
+            "EPOCH",
+            InputErrorKind::Epoch {
+                text: text.to_string(),
+                reason,
+            },
+        )
     })
 }
 

@@ -6,10 +6,18 @@ use hifitime::{Epoch, TimeScale};
 use nalgebra::Vector3;
 
 use super::kvn::{self, Item};
-use super::{block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch, time_system};
+use super::{
+    block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch,
+    time_system,
+};
 use crate::input_error::{InputError, InputErrorKind, Result};
 
-const HEADER_KEYS: &[&str] = &["CCSDS_OEM_VERS", "CREATION_DATE", "ORIGINATOR", "MESSAGE_ID"];
+const HEADER_KEYS: &[&str] = &[
+    "CCSDS_OEM_VERS",
+    "CREATION_DATE",
+    "ORIGINATOR",
+    "MESSAGE_ID",
+];
 const META_KEYS: &[&str] = &[
     "OBJECT_NAME",
     "OBJECT_ID",
@@ -25,7 +33,9 @@ const META_KEYS: &[&str] = &[
     "INTERPOLATION_DEGREE",
 ];
 const COV_KEYS: &[&str] = &["EPOCH", "COV_REF_FRAME"];
-const FIELDS: [&str; 9] = ["X", "Y", "Z", "X_DOT", "Y_DOT", "Z_DOT", "X_DDOT", "Y_DDOT", "Z_DDOT"];
+const FIELDS: [&str; 9] = [
+    "X", "Y", "Z", "X_DOT", "Y_DOT", "Z_DOT", "X_DDOT", "Y_DDOT", "Z_DDOT",
+];
 
 /// Interpolation method declared by an OEM segment (`INTERPOLATION`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -116,7 +126,12 @@ pub struct Oem {
 /// Unit annotations allowed on data values: (name, factor to SI); the first is the default.
 const POS_UNITS: &[(&str, f64)] = &[("km", 1e3), ("m", 1.0)];
 const VEL_UNITS: &[(&str, f64)] = &[("km/s", 1e3), ("m/s", 1.0)];
-const ACC_UNITS: &[(&str, f64)] = &[("km/s**2", 1e3), ("km/s^2", 1e3), ("m/s**2", 1.0), ("m/s^2", 1.0)];
+const ACC_UNITS: &[(&str, f64)] = &[
+    ("km/s**2", 1e3),
+    ("km/s^2", 1e3),
+    ("m/s**2", 1.0),
+    ("m/s^2", 1.0),
+];
 
 /// Parses the values of a data line after the epoch, with optional `[unit]` annotations,
 /// returning SI values.
@@ -155,7 +170,9 @@ pub(crate) fn data_values(
         }
         let x = kvn::number(num).map_err(|k| InputError::new(file, line, field, k))?;
         let f = match units.get(idx) {
-            Some(u) => kvn::unit_factor(unit, u).map_err(|k| InputError::new(file, line, field, k))?,
+            Some(u) => {
+                kvn::unit_factor(unit, u).map_err(|k| InputError::new(file, line, field, k))?
+            }
             None => 1.0,
         };
         out.push(x * f);
@@ -186,10 +203,20 @@ impl Oem {
                     segments.push(parse_segment(&lines, &mut pos, l.no, file)?);
                 }
                 Item::Keyword { key, .. } => {
-                    return Err(InputError::new(file, l.no, "", InputErrorKind::UnknownKeyword((*key).into())))
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "",
+                        InputErrorKind::UnknownKeyword((*key).into()),
+                    ))
                 }
                 _ => {
-                    return Err(InputError::new(file, l.no, "META_START", InputErrorKind::MissingKeyword("META_START")))
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "META_START",
+                        InputErrorKind::MissingKeyword("META_START"),
+                    ))
                 }
             }
         }
@@ -211,7 +238,12 @@ impl Oem {
     }
 }
 
-fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, file: &Path) -> Result<OemSegment> {
+fn parse_segment(
+    lines: &[kvn::Line<'_>],
+    pos: &mut usize,
+    meta_line: usize,
+    file: &Path,
+) -> Result<OemSegment> {
     let block = read_block(lines, pos, META_KEYS, Some("META_STOP"), meta_line, file)?;
     let text_of = |k: &'static str| -> Result<String> { Ok(block.require(k, file)?.0.to_string()) };
     let object_name = text_of("OBJECT_NAME")?;
@@ -228,11 +260,21 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
     let stop = block_epoch(&block, "STOP_TIME", scale, file)?;
     check_time_order(
         &block,
-        &[("START_TIME", start), ("USEABLE_START_TIME", ustart), ("USEABLE_STOP_TIME", ustop), ("STOP_TIME", stop)],
+        &[
+            ("START_TIME", start),
+            ("USEABLE_START_TIME", ustart),
+            ("USEABLE_STOP_TIME", ustop),
+            ("STOP_TIME", stop),
+        ],
         file,
     )?;
     let (Some(start_time), Some(stop_time)) = (start, stop) else {
-        return Err(InputError::new(file, meta_line, "START_TIME", InputErrorKind::MissingKeyword("START_TIME")));
+        return Err(InputError::new(
+            file,
+            meta_line,
+            "START_TIME",
+            InputErrorKind::MissingKeyword("START_TIME"),
+        ));
     };
     let interpolation = match block.get("INTERPOLATION") {
         None => None,
@@ -252,14 +294,21 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
     };
     let interpolation_degree = match block.get("INTERPOLATION_DEGREE") {
         None => None,
-        Some((v, line)) => Some(v.parse::<u32>().ok().filter(|d| (1..=32).contains(d)).ok_or_else(|| {
-            InputError::new(
-                file,
-                line,
-                "INTERPOLATION_DEGREE",
-                InputErrorKind::InvalidValue(format!("`{v}` is not an integer degree in 1..=32")),
-            )
-        })?),
+        Some((v, line)) => Some(
+            v.parse::<u32>()
+                .ok()
+                .filter(|d| (1..=32).contains(d))
+                .ok_or_else(|| {
+                    InputError::new(
+                        file,
+                        line,
+                        "INTERPOLATION_DEGREE",
+                        InputErrorKind::InvalidValue(format!(
+                            "`{v}` is not an integer degree in 1..=32"
+                        )),
+                    )
+                })?,
+        ),
     };
     let metadata = OemMetadata {
         object_name,
@@ -285,7 +334,12 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
         match &l.item {
             Item::Comment => {}
             Item::Keyword { key, .. } => {
-                return Err(InputError::new(file, l.no, "", InputErrorKind::UnknownKeyword((*key).into())))
+                return Err(InputError::new(
+                    file,
+                    l.no,
+                    "",
+                    InputErrorKind::UnknownKeyword((*key).into()),
+                ))
             }
             Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => break,
             Item::Bare(t) if t.len() == 1 && t[0] == "COVARIANCE_START" => {
@@ -305,7 +359,12 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
                 break;
             }
             Item::Bare(t) if is_marker(t) => {
-                return Err(InputError::new(file, l.no, "", InputErrorKind::UnexpectedLine(t.join(" "))))
+                return Err(InputError::new(
+                    file,
+                    l.no,
+                    "",
+                    InputErrorKind::UnexpectedLine(t.join(" ")),
+                ))
             }
             Item::Bare(t) => {
                 let epoch_text = t[0];
@@ -313,7 +372,10 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
                 let n = t.len() - 1;
                 let vals = data_values(
                     &t[1..],
-                    &[POS_UNITS, POS_UNITS, POS_UNITS, VEL_UNITS, VEL_UNITS, VEL_UNITS, ACC_UNITS, ACC_UNITS, ACC_UNITS],
+                    &[
+                        POS_UNITS, POS_UNITS, POS_UNITS, VEL_UNITS, VEL_UNITS, VEL_UNITS,
+                        ACC_UNITS, ACC_UNITS, ACC_UNITS,
+                    ],
                     &FIELDS,
                     l.no,
                     file,
@@ -323,7 +385,10 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
                         file,
                         l.no,
                         "",
-                        InputErrorKind::FieldCount { expected: "epoch + 6 or epoch + 9".into(), found: n },
+                        InputErrorKind::FieldCount {
+                            expected: "epoch + 6 or epoch + 9".into(),
+                            found: n,
+                        },
                     ));
                 }
                 check_in_span(epoch, start_time, stop_time, epoch_text, l.no, file)?;
@@ -340,7 +405,10 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
                             file,
                             l.no,
                             "EPOCH",
-                            InputErrorKind::NonMonotonic { epoch: epoch_text.into(), previous_line: prev.line },
+                            InputErrorKind::NonMonotonic {
+                                epoch: epoch_text.into(),
+                                previous_line: prev.line,
+                            },
                         ));
                     }
                     if epoch == prev.epoch {
@@ -352,7 +420,10 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
                             file,
                             l.no,
                             "EPOCH",
-                            InputErrorKind::DuplicateEpoch { epoch: epoch_text.into(), previous_line: prev.line },
+                            InputErrorKind::DuplicateEpoch {
+                                epoch: epoch_text.into(),
+                                previous_line: prev.line,
+                            },
                         ));
                     }
                 }
@@ -369,12 +440,21 @@ fn parse_segment(lines: &[kvn::Line<'_>], pos: &mut usize, meta_line: usize, fil
             InputErrorKind::MissingKeyword("ephemeris data lines after META_STOP"),
         ));
     }
-    Ok(OemSegment { metadata, states, covariances_skipped })
+    Ok(OemSegment {
+        metadata,
+        states,
+        covariances_skipped,
+    })
 }
 
 /// Skips a covariance block (after `COVARIANCE_START`), checking its structure: `EPOCH`, optional
 /// `COV_REF_FRAME`, 6 rows of 1..6 numbers. Returns the number of matrices.
-fn skip_covariance(lines: &[kvn::Line<'_>], pos: &mut usize, start_line: usize, file: &Path) -> Result<usize> {
+fn skip_covariance(
+    lines: &[kvn::Line<'_>],
+    pos: &mut usize,
+    start_line: usize,
+    file: &Path,
+) -> Result<usize> {
     let mut matrices = 0;
     let mut row = 0usize; // rows read of the current matrix
     let mut in_matrix = false;
@@ -392,17 +472,40 @@ fn skip_covariance(lines: &[kvn::Line<'_>], pos: &mut usize, start_line: usize, 
             Item::Comment => {}
             Item::Keyword { key, value, unit } => {
                 let Some(k) = COV_KEYS.iter().copied().find(|k| k == key) else {
-                    return Err(InputError::new(file, l.no, "", InputErrorKind::UnknownKeyword((*key).into())));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "",
+                        InputErrorKind::UnknownKeyword((*key).into()),
+                    ));
                 };
                 if unit.is_some() {
-                    return Err(InputError::new(file, l.no, k, InputErrorKind::UnknownUnit(unit.unwrap_or("").into())));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        k,
+                        InputErrorKind::UnknownUnit(unit.unwrap_or("").into()),
+                    ));
                 }
                 if k == "EPOCH" {
                     if in_matrix && row != 6 {
-                        return Err(InputError::new(file, l.no, "EPOCH", InputErrorKind::Truncated("the 6 covariance rows")));
+                        return Err(InputError::new(
+                            file,
+                            l.no,
+                            "EPOCH",
+                            InputErrorKind::Truncated("the 6 covariance rows"),
+                        ));
                     }
                     kvn::epoch(value, TimeScale::TAI).map_err(|reason| {
-                        InputError::new(file, l.no, "EPOCH", InputErrorKind::Epoch { text: (*value).into(), reason })
+                        InputError::new(
+                            file,
+                            l.no,
+                            "EPOCH",
+                            InputErrorKind::Epoch {
+                                text: (*value).into(),
+                                reason,
+                            },
+                        )
                     })?;
                     in_matrix = true;
                     row = 0;
@@ -411,16 +514,31 @@ fn skip_covariance(lines: &[kvn::Line<'_>], pos: &mut usize, start_line: usize, 
             }
             Item::Bare(t) if t.len() == 1 && t[0] == "COVARIANCE_STOP" => {
                 if in_matrix && row != 6 {
-                    return Err(InputError::new(file, l.no, "COVARIANCE", InputErrorKind::Truncated("the 6 covariance rows")));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "COVARIANCE",
+                        InputErrorKind::Truncated("the 6 covariance rows"),
+                    ));
                 }
                 return Ok(matrices);
             }
             Item::Bare(t) if is_marker(t) => {
-                return Err(InputError::new(file, l.no, "COVARIANCE_STOP", InputErrorKind::Truncated("COVARIANCE_STOP")));
+                return Err(InputError::new(
+                    file,
+                    l.no,
+                    "COVARIANCE_STOP",
+                    InputErrorKind::Truncated("COVARIANCE_STOP"),
+                ));
             }
             Item::Bare(t) => {
                 if !in_matrix {
-                    return Err(InputError::new(file, l.no, "EPOCH", InputErrorKind::MissingKeyword("EPOCH")));
+                    return Err(InputError::new(
+                        file,
+                        l.no,
+                        "EPOCH",
+                        InputErrorKind::MissingKeyword("EPOCH"),
+                    ));
                 }
                 row += 1;
                 if row > 6 || t.len() != row {
@@ -428,7 +546,10 @@ fn skip_covariance(lines: &[kvn::Line<'_>], pos: &mut usize, start_line: usize, 
                         file,
                         l.no,
                         "COVARIANCE",
-                        InputErrorKind::FieldCount { expected: format!("{} (lower-triangular row)", row.min(6)), found: t.len() },
+                        InputErrorKind::FieldCount {
+                            expected: format!("{} (lower-triangular row)", row.min(6)),
+                            found: t.len(),
+                        },
                     ));
                 }
                 for tok in t {
@@ -470,7 +591,12 @@ impl OemSegment {
         let x = (t - t0).to_seconds();
         let ts: Vec<f64> = w.iter().map(|n| (n.epoch - t0).to_seconds()).collect();
         Some(if hermite && m >= 2 {
-            hermite_eval(&ts, &w.iter().map(|n| n.r).collect::<Vec<_>>(), &w.iter().map(|n| n.v).collect::<Vec<_>>(), x)
+            hermite_eval(
+                &ts,
+                &w.iter().map(|n| n.r).collect::<Vec<_>>(),
+                &w.iter().map(|n| n.v).collect::<Vec<_>>(),
+                x,
+            )
         } else {
             lagrange_eval(&ts, &w.iter().map(|n| n.r).collect::<Vec<_>>(), x)
         })
@@ -494,7 +620,12 @@ pub(crate) fn lagrange_eval(ts: &[f64], ys: &[Vector3<f64>], x: f64) -> Vector3<
 
 /// Hermite interpolation (values `ps`, derivatives `vs` at nodes `ts`) at `x`, by divided
 /// differences on doubled nodes.
-pub(crate) fn hermite_eval(ts: &[f64], ps: &[Vector3<f64>], vs: &[Vector3<f64>], x: f64) -> Vector3<f64> {
+pub(crate) fn hermite_eval(
+    ts: &[f64],
+    ps: &[Vector3<f64>],
+    vs: &[Vector3<f64>],
+    x: f64,
+) -> Vector3<f64> {
     let m = ts.len();
     let n = 2 * m;
     let z: Vec<f64> = (0..n).map(|i| ts[i / 2]).collect();
@@ -504,7 +635,11 @@ pub(crate) fn hermite_eval(ts: &[f64], ps: &[Vector3<f64>], vs: &[Vector3<f64>],
     // First differences.
     let mut next = vec![Vector3::zeros(); n];
     for i in 1..n {
-        next[i] = if i % 2 == 1 { vs[i / 2] } else { (col[i] - col[i - 1]) / (z[i] - z[i - 1]) };
+        next[i] = if i % 2 == 1 {
+            vs[i / 2]
+        } else {
+            (col[i] - col[i - 1]) / (z[i] - z[i - 1])
+        };
     }
     col = next;
     coef.push(col[1]);
@@ -538,7 +673,9 @@ mod tests {
         let ps: Vec<_> = ts.iter().map(|&t| p(t)).collect();
         let vs: Vec<_> = ts.iter().map(|&t| v(t)).collect();
         for x in [0.3, 1.0, 2.2] {
-            assert!((hermite_eval(&ts[..2], &ps[..2], &vs[..2], x) - p(x)).norm() < 1e-12 || x > 1.5);
+            assert!(
+                (hermite_eval(&ts[..2], &ps[..2], &vs[..2], x) - p(x)).norm() < 1e-12 || x > 1.5
+            );
             assert!((hermite_eval(&ts, &ps, &vs, x) - p(x)).norm() < 1e-12);
         }
         let ts4 = [0.0, 1.0, 2.5, 4.0];

@@ -1,0 +1,156 @@
+//! Leg solving on the embedded Itokawa mission: downsampling and splitting rules, every
+//! returned feasible solution re-checked on every sample by `Constraints::check` (FK + parry,
+//! no screening), nothing dropped, and bit-identical results for 1 and 2 threads.
+
+use mapper::constraints::Constraints;
+use mapper::core::MapperCore;
+use mapper::facility::Facility;
+use mapper::leg::Leg;
+use mapper::legs::{downsample_indices, solve, split_leg, LegOutcome, LegStatus, SolveSettings};
+
+fn mission_legs() -> Vec<Leg> {
+    mapper::preprocess::legs(
+        mapper::itokawa::mission(),
+        &mapper::preprocess::Settings::default(),
+    )
+    .expect("embedded mission preprocesses")
+}
+
+/// The first `n` samples of a leg (times start at 0 already).
+fn head(leg: &Leg, n: usize) -> Leg {
+    let mut l = leg.clone();
+    l.samples.truncate(n.min(leg.samples.len()));
+    l.mission_range = (
+        l.samples[0].mission_index,
+        l.samples[l.samples.len() - 1].mission_index,
+    );
+    l
+}
+
+/// Independent feasibility check of an outcome: FK of the plan's joints, reach from IK,
+/// distances from parry.
+fn recheck(f: &Facility, o: &LegOutcome) -> usize {
+    let core = MapperCore::new(f, &o.leg).unwrap();
+    let c = Constraints::new(f, core.robots(), SolveSettings::default().collision).unwrap();
+    let mut v = Vec::new();
+    let mut bad = 0;
+    assert_eq!(
+        o.eval.samples.len(),
+        o.leg.samples.len(),
+        "full-resolution eval"
+    );
+    for s in &o.eval.samples {
+        let r = &s.robots;
+        c.check(
+            core.robots(),
+            [&r[0].q, &r[1].q],
+            [&r[0].qdot, &r[1].qdot],
+            &mut v,
+        )
+        .unwrap();
+        bad += v.len();
+    }
+    bad
+}
+
+#[test]
+fn downsampling_matches_the_thesis_counts() {
+    for (n, m) in [(211, 54), (213, 54), (106, 54), (328, 56)] {
+        let idx = downsample_indices(n, 50).unwrap();
+        assert_eq!(idx.len(), m, "{n}");
+        assert_eq!(idx[0], 0);
+        assert_eq!(*idx.last().unwrap(), n - 1);
+        assert!(idx.windows(2).all(|w| w[0] < w[1]));
+    }
+    assert!(downsample_indices(50, 50).is_none());
+    assert!(downsample_indices(10, 50).is_none());
+    assert_eq!(downsample_indices(51, 50).unwrap().len(), 51);
+}
+
+#[test]
+fn split_halves_overlap_and_rebase_time() {
+    let legs = mission_legs();
+    let leg = &legs[0];
+    let n = leg.samples.len();
+    let (a, b) = split_leg(leg, 2).unwrap();
+    assert_eq!(a.samples.len() + b.samples.len(), n + 5);
+    assert_eq!(a.samples[0], leg.samples[0]);
+    assert_eq!(
+        b.samples.last().unwrap().mission_index,
+        leg.samples[n - 1].mission_index
+    );
+    assert_eq!(b.samples[0].t, 0.0);
+    assert_eq!(b.mission_range.0, leg.samples[n / 2 - 2].mission_index);
+    assert!(b.t0_mission > leg.t0_mission);
+    let tiny = head(leg, 3);
+    assert!(split_leg(&tiny, 2).is_none());
+}
+
+#[test]
+fn solved_legs_are_feasible_on_every_sample_and_nothing_is_dropped() {
+    let f = Facility::raffaello();
+    let legs: Vec<Leg> = mission_legs().iter().take(3).map(|l| head(l, 70)).collect();
+    let s = SolveSettings {
+        max_split_depth: 1,
+        ..SolveSettings::default()
+    };
+    let out = solve(&f, &legs, &s, None);
+    for l in &legs {
+        assert!(
+            out.iter().any(|o| o.leg.id == l.id),
+            "leg {} reported",
+            l.id
+        );
+    }
+    let mut labels: Vec<_> = out.iter().map(|o| o.label.clone()).collect();
+    labels.sort();
+    labels.dedup();
+    assert_eq!(labels.len(), out.len());
+    for o in &out {
+        match o.status {
+            LegStatus::Converged | LegStatus::Stalled => {
+                assert!(o.max_constraint <= 0.0, "{}: {}", o.label, o.max_constraint);
+                assert_eq!(recheck(&f, o), 0, "{} re-check", o.label);
+            }
+            _ => assert!(
+                o.depth == s.max_split_depth || o.leg.samples.len() < 4,
+                "{}",
+                o.label
+            ),
+        }
+    }
+}
+
+#[test]
+fn results_are_bit_identical_for_one_and_two_threads() {
+    let f = Facility::raffaello();
+    let legs: Vec<Leg> = mission_legs()
+        .iter()
+        .skip(1)
+        .take(3)
+        .map(|l| head(l, 30))
+        .collect();
+    let run = |threads| {
+        let s = SolveSettings {
+            threads: Some(threads),
+            max_split_depth: 1,
+            multistart: mapper::legs::Multistart {
+                x1_starts: 2,
+                x3_starts: vec![0.5],
+            },
+            ..SolveSettings::default()
+        };
+        solve(&f, &legs, &s, None)
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.len(), b.len());
+    for (p, q) in a.iter().zip(&b) {
+        assert_eq!(p.label, q.label);
+        assert_eq!(p.x.map(f64::to_bits), q.x.map(f64::to_bits));
+        assert_eq!(p.cost.to_bits(), q.cost.to_bits());
+        assert_eq!(p.max_constraint.to_bits(), q.max_constraint.to_bits());
+        assert_eq!(p.status, q.status);
+        assert_eq!((p.iterations, p.evaluations), (q.iterations, q.evaluations));
+        assert_eq!(p.eval, q.eval);
+    }
+}
