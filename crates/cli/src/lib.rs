@@ -10,6 +10,7 @@
 
 mod cli;
 mod commands;
+mod config;
 
 use clap::Parser;
 use std::io::{self, IsTerminal};
@@ -40,8 +41,13 @@ fn run(args: cli::Args) -> anyhow::Result<Outcome> {
     match args.command {
         Some(Command::Fk(a)) => commands::fk::run(&a, io::stdin().lock(), io::stdout().lock()),
         Some(Command::Ik(a)) => commands::ik::run(&a, io::stdin().lock(), io::stdout().lock()),
-        Some(other) => anyhow::bail!("command not available yet: {other:?}"),
-        None => anyhow::bail!("map not available yet"),
+        Some(Command::Map(a)) => commands::map::run(&a),
+        Some(Command::Verify(a)) => commands::verify::run(&a),
+        Some(Command::Inspect(a)) => commands::inspect::run(&a),
+        Some(Command::Facility(a)) => commands::facility::run(&a, io::stdout().lock()),
+        Some(Command::Report(a)) => commands::report::run(&a),
+        Some(Command::ExportMission(a)) => commands::export_mission::run(&a),
+        None => commands::map::run(&args.map),
     }
 }
 

@@ -181,7 +181,9 @@ pub struct PlanSample {
 pub struct PlanLeg {
     /// Leg id (unique within the plan).
     pub id: usize,
-    /// Id of the leg this one was split from by the leg slicer, if any.
+    /// Piece label: the mission leg number, with `.0`/`.1` per split (`"3"`, `"3.1.0"`).
+    pub label: String,
+    /// Mission leg this piece was split from by the leg slicer, if any.
     pub parent: Option<usize>,
     /// Split depth (0 = not split).
     pub depth: u32,
@@ -453,7 +455,9 @@ pub struct PlanInput {
 pub struct LegRecord {
     /// Leg id.
     pub id: usize,
-    /// Parent leg id when split.
+    /// Piece label (`"3"`, `"3.1.0"`).
+    pub label: String,
+    /// Mission leg this piece was split from, if any.
     pub parent: Option<usize>,
     /// Split depth.
     pub depth: u32,
@@ -664,6 +668,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
         let stamp_of = |s: &PlanSample| start_ns + to_ns(s.t);
         let record = LegRecord {
             id: leg.id,
+            label: leg.label.clone(),
             parent: leg.parent,
             depth: leg.depth,
             hemisphere: leg.hemisphere,
@@ -940,6 +945,7 @@ fn joints(v: &[f64], topic: &str, seq: u32, what: &str) -> Result<Joints, PlanEr
 /// [`PlanError::Mcap`] for a damaged file (bad CRC, truncation), [`PlanError::Message`] for
 /// a message that does not decode, [`PlanError::Structure`] for a file that is not a plan.
 pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
+    check_crcs(bytes)?;
     let mut run = None;
     let mut facility_toml = None;
     let mut library = String::new();
@@ -1086,6 +1092,52 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
         library,
         chunks,
     })
+}
+
+fn u64_at(b: &[u8], at: usize) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[at..at + 8]);
+    u64::from_le_bytes(a)
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    let mut a = [0u8; 4];
+    a.copy_from_slice(&b[at..at + 4]);
+    u32::from_le_bytes(a)
+}
+
+/// Check the data-section CRC (DataEnd record) and the summary-section CRC (Footer), which
+/// the streaming reader does not: together they cover every byte but the magic and footer.
+fn check_crcs(b: &[u8]) -> Result<(), PlanError> {
+    const MAGIC: usize = 8;
+    const FOOTER: usize = 1 + 8 + 8 + 8 + 4;
+    const DATA_END: usize = 1 + 8 + 4;
+    let bad = |what: &str| Err(PlanError::Structure(what.to_string()));
+    if b.len() < 2 * MAGIC + FOOTER + DATA_END {
+        return bad("file too short for an MCAP");
+    }
+    let footer = b.len() - MAGIC - FOOTER;
+    if b[footer] != 0x02 {
+        return bad("no footer record at the end (truncated file?)");
+    }
+    let summary_start = u64_at(b, footer + 9) as usize;
+    let summary_crc = u32_at(b, footer + 25);
+    let data_end = if summary_start == 0 { footer } else { summary_start };
+    if data_end < MAGIC + DATA_END || data_end > footer {
+        return bad("summary offset outside the file");
+    }
+    let de = data_end - DATA_END;
+    if b[de] != 0x0F || u64_at(b, de + 1) != 4 {
+        return bad("no DataEnd record before the summary");
+    }
+    let data_crc = u32_at(b, de + 9);
+    if data_crc != 0 && crc32fast::hash(&b[..de]) != data_crc {
+        return bad("data section CRC mismatch (damaged file)");
+    }
+    if summary_start != 0 && summary_crc != 0 && crc32fast::hash(&b[summary_start..footer + 25]) != summary_crc {
+        return bad("summary section CRC mismatch (damaged file)");
+    }
+    Ok(())
 }
 
 /// Read a plan file.

@@ -419,7 +419,7 @@ pub fn camera_attitude(
     for k in 0..n {
         let r = positions[k];
         let rn = r.norm();
-        if !(rn > 0.0) {
+        if rn == 0.0 || !rn.is_finite() {
             return Err(k);
         }
         let e1 = -r / rn;

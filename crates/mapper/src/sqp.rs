@@ -19,6 +19,10 @@
 //!   the linearisation allows at all (steering rule of Byrd, Nocedal & Waltz). After a
 //!   slack-free step at a feasible point ρ is relaxed to `max(2‖λ‖∞, ½ρ, initial_penalty)`
 //!   (Powell), which keeps the ℓ1 merit exact while avoiding the Maratos effect of a huge ρ.
+//! - Second-order correction: when the ratio is below 0.75 and the trial point violates a
+//!   constraint, one more QP with the constraints shifted by their values at the trial point
+//!   gives a corrected point (one more evaluation); the better of the two is kept. This
+//!   removes the Maratos crawl along curved active constraints (joint limits in x).
 //! - Hessian: damped BFGS (Powell, θ-damping at 0.2) of the Lagrangian with the QP
 //!   multipliers, initial scaling `yᵀy / sᵀy` (Shanno–Phua).
 //! - Gradients: analytic when [`Problem::gradients`] gives them, otherwise finite differences
@@ -562,6 +566,8 @@ pub fn solve<P: Problem>(
     let mut rows: Vec<[f64; 3]> = Vec::new();
     let mut vals: Vec<f64> = Vec::new();
     let mut order: Vec<(f64, usize)> = Vec::new();
+    let mut soc_vals: Vec<f64> = Vec::new();
+    let mut soc_c = vec![0.0; m];
 
     let status = loop {
         if iterations >= s.max_iterations {
@@ -705,13 +711,55 @@ pub fn solve<P: Problem>(
         }
         trial.x = project(&b, &xt);
         let phi = cur.f + rho * viol_all;
-        let ratio = match run.eval_into(&trial.x, &mut trial.c) {
+        let mut ratio = match run.eval_into(&trial.x, &mut trial.c) {
             Ok(ft) => {
                 trial.f = ft;
                 (phi - (ft + rho * violation(&trial.c))) / pred
             }
             Err(_) => f64::NEG_INFINITY,
         };
+        let mut d_used = step.d;
+        // Second-order correction (Fletcher): when the trial point is violated and the model
+        // was poor, re-solve the QP with the constraints shifted by their actual values at
+        // the trial point, cⱼ(x + d) + aⱼᵀ(d̂ − d) ≤ tⱼ, and keep the better of the two points.
+        if ratio.is_finite()
+            && ratio < 0.75
+            && violation(&trial.c) > 0.0
+            && run.evals < s.max_evaluations
+        {
+            soc_vals.clear();
+            for (k, &j) in sel.iter().enumerate() {
+                soc_vals.push(trial.c[j] - dot(&rows[k], &step.d));
+            }
+            let soc = ElasticQp {
+                hessian: &hess,
+                gradient: &cur.g,
+                rows: &rows,
+                values: &soc_vals,
+                penalty: rho,
+                lower,
+                upper,
+            }
+            .solve();
+            if let Some(st2) = soc.solution() {
+                let mut xs = cur.x;
+                for i in 0..3 {
+                    xs[i] += st2.d[i] * b.scale[i];
+                }
+                let xs = project(&b, &xs);
+                if let Ok(fs) = run.eval_into(&xs, &mut soc_c) {
+                    let r2 = (phi - (fs + rho * violation(&soc_c))) / pred;
+                    if r2 > ratio {
+                        ratio = r2;
+                        trial.x = xs;
+                        trial.f = fs;
+                        std::mem::swap(&mut trial.c, &mut soc_c);
+                        d_used = st2.d;
+                    }
+                }
+            }
+        }
+        let dnorm = inf_norm(&d_used).max(dnorm);
         if ratio >= 0.1 {
             if run.evals + 3 > s.max_evaluations {
                 std::mem::swap(&mut cur, &mut trial);
@@ -736,7 +784,7 @@ pub fn solve<P: Problem>(
                 // Actual scaled step (after projection / wrapping).
                 let mut sd = [0.0; 3];
                 for i in 0..3 {
-                    sd[i] = step.d[i];
+                    sd[i] = d_used[i];
                     if !b.periodic[i] {
                         sd[i] = (trial.x[i] - cur.x[i]) / b.scale[i];
                     }

@@ -29,7 +29,8 @@ use crate::camera::{ellipsoid_normal, ellipsoid_points};
 use crate::core::{align, rodrigues, MapError, MapperCore};
 use crate::eval::{LegEval, X};
 use crate::facility::Facility;
-use crate::leg::{Leg, LegSample};
+use crate::leg::{Leg, LegSample, Scaling};
+use crate::mission::Mission;
 
 /// Number of mock-up surface points used by [`validate_leg`] for the camera emulation and the
 /// invariance checks.
@@ -415,16 +416,11 @@ fn validate_sample(
     );
 
     // {N}: R_N/G = R_N/S R_S/G(t), R_S/G = (R_O/R R_R/F R_F/S)ᵀ.
-    let r_s_g = r_g_s(r_f_s, sun_g, x, s.t).transpose();
+    let n = reconstruct_n(s, rec, r_f_s, sun_g, omega, x, delta_t);
+    let (n_r, n_v, n_r_n_c, n_r_n_t, n_sun) = (n.r, n.v, n.r_n_c, n.r_n_t, n.sun);
     let r_n_s = s.r_s_n.matrix().transpose();
-    let w_sn = s.w_s_n / delta_t; // ω_S/N in {S}, per facility second
-    let s_dp = r_s_g * dp;
-    let n_r = r_n_s * s_dp;
-    let n_v = r_n_s * (w_sn.cross(&s_dp) + r_s_g * (dv - omega.cross(&dp)));
-    let n_r_n_c = r_n_s * r_s_g * r_g_c;
-    let n_r_n_t = r_n_s * r_s_g * r_g_t;
-    let n_sun = r_n_s * r_s_g * sun;
     let ref_n_r = r_n_s * s.r_s;
+    let w_sn = s.w_s_n / delta_t;
     let ref_n_v = r_n_s * (s.v_s + w_sn.cross(&s.r_s));
     let ref_n_c = r_n_s * s.r_s_c.matrix();
     let ref_n_t = r_n_s * s.r_s_t.matrix();
@@ -436,6 +432,105 @@ fn validate_sample(
         Some((&n_r_n_t, &ref_n_t)),
         (&n_sun, &ref_n_sun),
     );
+}
+
+/// The mission state in {N} (facility units) reconstructed from FK.
+struct NState {
+    r: Vector3<f64>,
+    v: Vector3<f64>,
+    r_n_c: Matrix3<f64>,
+    r_n_t: Matrix3<f64>,
+    sun: Vector3<f64>,
+}
+
+/// ᴺr_C = R_N/G Δp, ᴺv_C = R_N/S (ω_S/N × ˢΔp + R_S/G (Δv − Ω × Δp)), R_N/C, R_N/T, ᴺŝ,
+/// with Δp = p_C − p_T, Δv = v_C − v_T from FK, Ω = x₂ ᴳŝ and ω_S/N = `w_s_n`/δ_T.
+fn reconstruct_n(
+    s: &LegSample,
+    rec: &Reconstructed,
+    r_f_s: &Matrix3<f64>,
+    sun_g: &Unit<Vector3<f64>>,
+    omega: &Vector3<f64>,
+    x: &X,
+    delta_t: f64,
+) -> NState {
+    let dp = rec.t_g_c.translation.vector - rec.t_g_t.translation.vector;
+    let dv = lin(&rec.twist_c) - lin(&rec.twist_t);
+    let r_s_g = r_g_s(r_f_s, sun_g, x, s.t).transpose();
+    let r_n_s = s.r_s_n.matrix().transpose();
+    let r_n_g = r_n_s * r_s_g;
+    let w_sn = s.w_s_n / delta_t; // ω_S/N in {S}, per facility second
+    let s_dp = r_s_g * dp;
+    NState {
+        r: r_n_s * s_dp,
+        v: r_n_s * (w_sn.cross(&s_dp) + r_s_g * (dv - omega.cross(&dp))),
+        r_n_c: r_n_g * rot(&rec.t_g_c),
+        r_n_t: r_n_g * rot(&rec.t_g_t),
+        sun: r_n_g * sun_g.into_inner(),
+    }
+}
+
+/// Compares the plan with the original mission in {N}, in real units (sec. 2.3.4:
+/// ᴺr = ᴺr′/δ_L, ᴺv = ᴺv′ δ_T/δ_L): every evaluated sample's reconstruction (FK of the joint
+/// plan, the leg's `R_S/N`, `ω_S/N` and x) against `mission.samples[mission_index]`.
+///
+/// Unlike [`validate_leg`], this also measures the pre-processing: the velocity error
+/// includes the finite-difference `ω_S/N` of eq. 2.19–2.21 (the thesis' Fig. 3.22), and the
+/// camera attitude is compared only when the mission gives `R_N/C`
+/// (`camera_attitude_rad` is 0 otherwise).
+///
+/// # Errors
+///
+/// As [`MapperCore::new`]; [`MapError::BadIndices`] when a sample's mission index is not in
+/// `mission`.
+pub fn validate_against_mission(
+    facility: &Facility,
+    leg: &Leg,
+    eval: &LegEval,
+    mission: &Mission,
+) -> Result<FrameErrors, MapError> {
+    let core = MapperCore::new(facility, leg)?;
+    let robots = core.robots();
+    let x = eval.x;
+    let sun_g = facility.lamp.sun_g();
+    let r_f_s = align(&leg.sun_s, &sun_g);
+    let omega = sun_g.into_inner() * x[1];
+    let Scaling { delta_l, delta_t } = leg.scaling;
+    let mut acc = FrameAcc::default();
+    for (pos, se) in eval.samples.iter().enumerate() {
+        let s = leg
+            .samples
+            .get(se.index)
+            .ok_or(MapError::BadIndices { position: pos })?;
+        let m = mission
+            .samples
+            .get(s.mission_index)
+            .ok_or(MapError::BadIndices { position: pos })?;
+        let (r0, r1) = (&se.robots[0], &se.robots[1]);
+        let rec = reconstruct(robots, [&r0.q, &r1.q], [&r0.qdot, &r1.qdot]).ok_or(
+            MapError::Kinematics {
+                sample: se.index,
+                robot: 0,
+                error: gp12_kin::KinError::NonFiniteInput,
+            },
+        )?;
+        let n = reconstruct_n(s, &rec, &r_f_s, &sun_g, &omega, &x, delta_t);
+        let r = n.r / delta_l;
+        let v = n.v * (delta_t / delta_l);
+        let r_n_t_ref = m.q_n_t.to_rotation_matrix().into_inner();
+        let (c_a, c_b) = match m.q_n_c {
+            Some(q) => (n.r_n_c, q.to_rotation_matrix().into_inner()),
+            None => (n.r_n_c, n.r_n_c),
+        };
+        acc.add(
+            (&r, &m.r_n),
+            (&v, &m.v_n),
+            (&c_a, &c_b),
+            Some((&n.r_n_t, &r_n_t_ref)),
+            (&n.sun, &m.sun_n.into_inner()),
+        );
+    }
+    Ok(acc.finish())
 }
 
 type Series = [(f64, [gp12_kin::Joints; 2], [gp12_kin::Joints; 2])];

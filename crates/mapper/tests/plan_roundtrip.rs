@@ -52,6 +52,7 @@ fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
     validation.insert("position_t_m".to_string(), 1e-12 * id as f64);
     PlanLeg {
         id,
+        label: id.to_string(),
         parent: None,
         depth: 0,
         hemisphere,
@@ -202,10 +203,12 @@ fn damaged_files_are_rejected() {
     // Truncated.
     assert!(plan::read(&bytes[..bytes.len() / 2]).is_err());
     // A flipped byte in the middle of the (compressed, CRC-checked) data.
-    let mut flipped = bytes.clone();
-    let mid = flipped.len() / 2;
-    flipped[mid] ^= 0x5a;
-    assert!(plan::read(&flipped).is_err());
+    let step = (bytes.len() / 60).max(1);
+    for at in (8..bytes.len() - 8).step_by(step) {
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x5a;
+        assert!(plan::read(&flipped).is_err(), "flip at {at} of {} not detected", bytes.len());
+    }
     // Not an MCAP at all.
     assert!(plan::read(b"hello").is_err());
 }

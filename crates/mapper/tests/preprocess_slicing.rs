@@ -49,13 +49,16 @@ fn synthetic(noise: f64, q_n_t: UnitQuaternion<f64>) -> Mission {
     }
 }
 
-const EXPECTED: [(
+/// (range, core, start reason, end reason, hemisphere) of each expected slice.
+type Expected = (
     (usize, usize),
     (usize, usize),
     CutReason,
     CutReason,
     Hemisphere,
-); 6] = [
+);
+
+const EXPECTED: [Expected; 6] = [
     (
         (0, 101),
         (0, 100),

@@ -6,7 +6,7 @@
 use mapper::core::{max_joint_step, CircularLeg, MapperCore};
 use mapper::eval::{LegEval, X};
 use mapper::facility::Facility;
-use mapper::leg::Leg;
+use mapper::leg::{Leg, Scaling};
 use mapper::validation::{invariance, validate_leg, ValidationReport};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -192,4 +192,46 @@ fn unusable_inputs_are_reported_not_panicked() {
 fn print_report() {
     let (_, _, _, rep) = run(&CircularLeg::default());
     println!("{}", serde_json::to_string_pretty(&rep).unwrap());
+}
+
+#[test]
+fn plan_matches_the_mission_in_real_units() {
+    use mapper::mission::{Mission, MissionSample};
+    use mapper::validation::validate_against_mission;
+    use nalgebra::UnitQuaternion;
+    let spec = CircularLeg::default();
+    let (f, leg, eval, _) = run(&spec);
+    let Scaling { delta_l, delta_t } = leg.scaling;
+    // The mission the leg came from, in {N} and real units, built analytically.
+    let samples = leg
+        .samples
+        .iter()
+        .map(|s| {
+            let r_n_s = s.r_s_n.inverse();
+            // d/dt (R_N/S ˢr) = R_N/S (ω_S/N × ˢr + ˢv), ω per facility second.
+            let v = r_n_s * (s.v_s + (s.w_s_n / delta_t).cross(&s.r_s));
+            MissionSample {
+                t: s.t / delta_t,
+                r_n: r_n_s * s.r_s / delta_l,
+                v_n: v * (delta_t / delta_l),
+                q_n_t: UnitQuaternion::from_rotation_matrix(&(r_n_s * s.r_s_t)),
+                sun_n: nalgebra::Unit::new_normalize(r_n_s * leg.sun_s.into_inner()),
+                q_n_c: Some(UnitQuaternion::from_rotation_matrix(&(r_n_s * s.r_s_c))),
+            }
+        })
+        .collect();
+    let mission = Mission {
+        name: "analytic".into(),
+        epoch0: "2026-01-01T00:00:00 TDB".into(),
+        spin_axis_t: nalgebra::Vector3::z_axis(),
+        samples,
+    };
+    let e = validate_against_mission(&f, &leg, &eval, &mission).unwrap();
+    assert!(e.position_rel < 1e-12, "{e:?}");
+    assert!(e.velocity_rel < 1e-9, "{e:?}");
+    assert!(e.camera_attitude_rad < 1e-12, "{e:?}");
+    assert!(e.target_attitude_rad.unwrap() < 1e-12, "{e:?}");
+    assert!(e.sun_rad < 1e-12 && e.phase_rad < 1e-12, "{e:?}");
+    // Real units: positions of order the orbit radius / δ_L = 1.8 km.
+    assert!(e.position_abs_m < 1e-12 * 1800.0);
 }

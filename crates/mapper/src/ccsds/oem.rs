@@ -195,8 +195,7 @@ impl Oem {
         let mut pos = 0;
         let (header, _) = read_header(&lines, &mut pos, "CCSDS_OEM_VERS", HEADER_KEYS, file)?;
         let mut segments = Vec::new();
-        loop {
-            let Some(l) = lines.get(pos) else { break };
+        while let Some(l) = lines.get(pos) {
             match &l.item {
                 Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => {
                     pos += 1;

@@ -1,0 +1,28 @@
+//! `raffaello-map export-mission --out DIR`: the embedded Itokawa mission as CCSDS OEM (the
+//! spacecraft and the Sun relative to the target), AEM (target attitude) and CSV, ready to be
+//! fed back to `map --oem/--aem/--sun-oem` or `map --csv`.
+
+use crate::cli::ExportMissionArgs;
+use crate::Outcome;
+use anyhow::Context;
+
+/// File names written, in order: spacecraft OEM, target AEM, Sun OEM, CSV.
+pub(crate) const FILES: [&str; 4] = ["itokawa-sc.oem", "itokawa-att.aem", "itokawa-sun.oem", "itokawa.csv"];
+
+/// Run the command.
+pub(crate) fn run(args: &ExportMissionArgs) -> anyhow::Result<Outcome> {
+    let m = mapper::itokawa::mission();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let texts = [
+        mapper::export::oem(m),
+        mapper::export::aem(m),
+        mapper::export::sun_oem(m),
+        mapper::export::csv(m),
+    ];
+    for (name, text) in FILES.iter().zip(texts) {
+        let p = args.out.join(name);
+        mapper::plan::write_atomically(&p, text.as_bytes())?;
+        println!("{}", p.display());
+    }
+    Ok(Outcome::Success)
+}

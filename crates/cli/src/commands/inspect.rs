@@ -1,0 +1,61 @@
+//! `raffaello-map inspect PLAN.mcap`: legs, durations, sample counts, solution x, statuses,
+//! scales and the inputs recorded in a plan.
+
+use crate::cli::InspectArgs;
+use crate::Outcome;
+use anyhow::Context;
+use mapper::plan;
+
+/// Run the command.
+pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
+    let p = plan::read_file(&args.plan).with_context(|| format!("cannot inspect {}", args.plan.display()))?;
+    if args.json {
+        let legs: Vec<_> = p.legs.iter().map(|l| serde_json::json!({"record": l.record, "validation": l.validation})).collect();
+        let v = serde_json::json!({
+            "run": p.run,
+            "library": p.library,
+            "chunks": p.chunks,
+            "messages": p.messages,
+            "legs": legs,
+            "facility_sha256": plan::sha256_hex(p.facility_toml.as_bytes()),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(Outcome::Success);
+    }
+    println!("plan {}", args.plan.display());
+    println!("  written by   {}", p.library);
+    for (k, v) in &p.run {
+        if k != "solver.settings" {
+            println!("  {k:<24} {v}");
+        }
+    }
+    println!("  facility     {} bytes of TOML, sha256 {}", p.facility_toml.len(), plan::sha256_hex(p.facility_toml.as_bytes()));
+    println!("  chunks       {}", p.chunks);
+    for (t, n) in &p.messages {
+        println!("  topic {t:<28} {n} messages");
+    }
+    println!(
+        "{:>4} {:>8} {:>5} {:>8} {:>11} {:>11} {:>9} {:>10} {:>7} {:>10} {:>10} {:>16} {:>5}",
+        "leg", "piece", "hemi", "samples", "start [s]", "end [s]", "x1 [rad]", "x2 [rad/s]", "x3", "cost", "max g", "status", "iter"
+    );
+    for l in &p.legs {
+        let r = &l.record;
+        println!(
+            "{:>4} {:>8} {:>5} {:>8} {:>11.3} {:>11.3} {:>9.4} {:>10.3e} {:>7.4} {:>10.4} {:>10.3e} {:>16} {:>5}",
+            r.id,
+            r.label,
+            format!("{:?}", r.hemisphere),
+            r.samples,
+            r.time_range[0],
+            r.time_range[1],
+            r.x[0],
+            r.x[1],
+            r.x[2],
+            r.cost,
+            r.max_constraint,
+            r.status,
+            r.iterations
+        );
+    }
+    Ok(Outcome::Success)
+}

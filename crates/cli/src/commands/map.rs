@@ -1,0 +1,331 @@
+//! `raffaello-map [map]`: mission → legs (pre-processing) → per-leg SQP (rayon) → validation →
+//! plan (MCAP) → verification of the encoded bytes → atomic write.
+//!
+//! A plan that fails verification (or has infeasible legs) is never written to `--out`: the
+//! command exits 1 naming the legs; with `--keep-rejected` the rejected plan is written next to
+//! it as `OUT.rejected.mcap` for inspection.
+
+use crate::cli::MapArgs;
+use crate::commands::verify;
+use crate::config::MapConfig;
+use crate::Outcome;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mapper::facility::Facility;
+use mapper::leg::Hemisphere;
+use mapper::legs::{LegOutcome, LegProgress, LegStatus};
+use mapper::plan::{self, PlanInput, PlanLeg, PlanSample, Scene};
+use serde::Serialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Tool name and version recorded in plans.
+pub(crate) const TOOL: &str = concat!("raffaello-map ", env!("CARGO_PKG_VERSION"));
+
+/// One row of the per-leg table.
+#[derive(Clone, Debug, Serialize)]
+pub(crate) struct LegRow {
+    /// Plan leg id.
+    pub(crate) id: usize,
+    /// Piece label (`3`, `3.0`, …).
+    pub(crate) label: String,
+    /// Hemisphere.
+    pub(crate) hemisphere: Hemisphere,
+    /// Samples.
+    pub(crate) samples: usize,
+    /// Facility duration, s.
+    pub(crate) duration_s: f64,
+    /// Solution x.
+    pub(crate) x: [f64; 3],
+    /// Cost.
+    pub(crate) cost: f64,
+    /// Largest constraint value (≤ 0 feasible).
+    pub(crate) max_constraint: f64,
+    /// Status.
+    pub(crate) status: String,
+    /// SQP iterations.
+    pub(crate) iterations: usize,
+    /// Solve time, s.
+    pub(crate) time_s: f64,
+}
+
+/// Everything a map run produced (also used by `report`).
+#[derive(Debug)]
+pub(crate) struct MapRun {
+    /// The loaded configuration.
+    pub(crate) config: MapConfig,
+    /// Outcomes in plan order.
+    pub(crate) outcomes: Vec<LegOutcome>,
+    /// The plan input built from them.
+    pub(crate) input: PlanInput,
+}
+
+fn status_str(s: &LegStatus) -> String {
+    match s {
+        LegStatus::Converged => "converged".into(),
+        LegStatus::IterationLimit => "iteration_limit".into(),
+        LegStatus::EvaluationLimit => "evaluation_limit".into(),
+        LegStatus::Infeasible => "infeasible".into(),
+        LegStatus::Stalled => "stalled".into(),
+        LegStatus::Failed(m) => format!("failed: {m}"),
+    }
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, f64>) {
+    match v {
+        Value::Number(n) => {
+            if let Some(f) = n.as_f64() {
+                out.insert(prefix.to_string(), f);
+            }
+        }
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten(&key, v, out);
+            }
+        }
+        Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                flatten(&format!("{prefix}.{i}"), v, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Solve and build the plan input (no I/O besides the progress bar).
+pub(crate) fn solve(config: MapConfig, record_timings: bool, leg_gap: f64, show_progress: bool) -> anyhow::Result<MapRun> {
+    let legs = mapper::preprocess::legs(&config.mission, &config.pre)?;
+    anyhow::ensure!(!legs.is_empty(), "the mission gives no legs to map");
+    tracing::info!("{} legs from {} mission samples", legs.len(), config.mission.samples.len());
+    let bar = if show_progress {
+        let b = ProgressBar::with_draw_target(Some(legs.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{spinner} legs {pos}/{len} [{bar:30}] {elapsed} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let progress = |p: LegProgress| {
+        if p.final_piece && p.depth == 0 {
+            bar.inc(1);
+        }
+        bar.set_message(format!("leg {}: {}", p.label, status_str(&p.status)));
+    };
+    let outcomes = mapper::legs::solve(&config.facility, &legs, &config.solve, Some(&progress));
+    bar.finish_and_clear();
+
+    let f = &config.facility;
+    let mut plan_legs = Vec::with_capacity(outcomes.len());
+    for (id, o) in outcomes.iter().enumerate() {
+        if o.eval.samples.is_empty() {
+            tracing::warn!("leg {}: no evaluation ({}), left out of the plan", o.label, status_str(&o.status));
+            continue;
+        }
+        let report = mapper::validation::validate_leg(f, &o.leg, &o.eval);
+        let mut validation = BTreeMap::new();
+        flatten("", &serde_json::to_value(&report)?, &mut validation);
+        validation.remove("leg_id");
+        validation.retain(|k, _| !k.starts_with("x."));
+        let samples = o
+            .eval
+            .samples
+            .iter()
+            .map(|s| PlanSample {
+                t: s.t,
+                q: [s.robots[0].q, s.robots[1].q],
+                qdot: [s.robots[0].qdot, s.robots[1].qdot],
+                t_g_ee: [s.robots[0].t_g_ee, s.robots[1].t_g_ee],
+                points: [s.robots[0].points, s.robots[1].points],
+            })
+            .collect();
+        plan_legs.push(PlanLeg {
+            id,
+            label: o.label.clone(),
+            parent: o.parent,
+            depth: o.depth as u32,
+            hemisphere: o.leg.hemisphere,
+            mission_range: o.leg.mission_range,
+            x: o.x,
+            cost: o.cost,
+            max_constraint: o.max_constraint,
+            status: status_str(&o.status),
+            iterations: o.iterations,
+            evaluations: o.evaluations,
+            solve_time_s: record_timings.then(|| o.solve_time.as_secs_f64()),
+            validation,
+            samples,
+        });
+    }
+    let scaling = legs[0].scaling;
+    let mut run = BTreeMap::new();
+    run.insert("mission.name".into(), config.mission.name.clone());
+    run.insert("mission.epoch0".into(), config.mission.epoch0.clone());
+    run.insert("mission.samples".into(), config.mission.samples.len().to_string());
+    run.insert("time_scale.mode".into(), format!("{:?}", config.pre.time_scale));
+    run.insert("solver.settings".into(), serde_json::to_string(&config.solve)?);
+    let input = PlanInput {
+        tool: TOOL.into(),
+        inputs: config.inputs.clone(),
+        scaling,
+        leg_gap,
+        facility_toml: f.to_toml(),
+        run,
+        scene: [Scene::from_facility(f, Hemisphere::North), Scene::from_facility(f, Hemisphere::South)],
+        legs: plan_legs,
+    };
+    Ok(MapRun { config, outcomes, input })
+}
+
+fn rows(run: &MapRun) -> Vec<LegRow> {
+    run.outcomes
+        .iter()
+        .enumerate()
+        .map(|(id, o)| LegRow {
+            id,
+            label: o.label.clone(),
+            hemisphere: o.leg.hemisphere,
+            samples: o.leg.samples.len(),
+            duration_s: o.leg.samples.last().map(|s| s.t).unwrap_or(0.0),
+            x: o.x,
+            cost: o.cost,
+            max_constraint: o.max_constraint,
+            status: status_str(&o.status),
+            iterations: o.iterations,
+            time_s: o.solve_time.as_secs_f64(),
+        })
+        .collect()
+}
+
+fn print_table(rows: &[LegRow]) {
+    println!(
+        "{:>4} {:>8} {:>5} {:>8} {:>9} {:>9} {:>10} {:>7} {:>10} {:>16} {:>5} {:>7}",
+        "leg", "piece", "hemi", "samples", "dur [s]", "x1 [rad]", "x2 [rad/s]", "x3", "cost", "status", "iter", "time[s]"
+    );
+    for r in rows {
+        println!(
+            "{:>4} {:>8} {:>5} {:>8} {:>9.1} {:>9.4} {:>10.3e} {:>7.4} {:>10.4} {:>16} {:>5} {:>7.3}",
+            r.id,
+            r.label,
+            match r.hemisphere {
+                Hemisphere::North => "N",
+                Hemisphere::South => "S",
+            },
+            r.samples,
+            r.duration_s,
+            r.x[0],
+            r.x[1],
+            r.x[2],
+            r.cost,
+            r.status,
+            r.iterations,
+            r.time_s
+        );
+    }
+}
+
+fn rejected_path(out: &std::path::Path) -> PathBuf {
+    let mut s = out.as_os_str().to_owned();
+    s.push(".rejected.mcap");
+    PathBuf::from(s)
+}
+
+/// Verify encoded plan bytes against the facility; returns the violation count and a message.
+pub(crate) fn verify_bytes(bytes: &[u8], facility: &Facility, rate: f64) -> anyhow::Result<verify::VerifyReport> {
+    let plan = plan::read(bytes)?;
+    verify::verify_plan(&plan, facility, rate)
+}
+
+/// Run the command.
+pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
+    let started = Instant::now();
+    let config = MapConfig::from_args(args)?;
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let run = solve(config, args.record_timings, args.leg_gap, show)?;
+    let (bytes, summary) = plan::encode(&run.input)?;
+    let report = verify_bytes(&bytes, &run.config.facility, args.controller_rate)?;
+    let rows = rows(&run);
+    let bad_legs: Vec<String> = run
+        .outcomes
+        .iter()
+        .filter(|o| o.status != LegStatus::Converged)
+        .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
+        .collect();
+    let missing = run.outcomes.len() - run.input.legs.len();
+    let ok = report.violations.is_empty() && bad_legs.is_empty() && missing == 0;
+    let written = if ok {
+        plan::write_atomically(&args.out, &bytes)?;
+        Some(args.out.clone())
+    } else if args.keep_rejected {
+        let p = rejected_path(&args.out);
+        plan::write_atomically(&p, &bytes)?;
+        Some(p)
+    } else {
+        None
+    };
+    if let Some(dir) = &args.report {
+        crate::commands::report::write_report(dir, &bytes, &run.config.facility)?;
+    }
+    let samples: usize = run.input.legs.iter().map(|l| l.samples.len()).sum();
+    let total = format!(
+        "{} legs, {} samples, {} states verified at {} Hz, {} violations, {} bytes{}, {:.2} s",
+        rows.len(),
+        samples,
+        report.states,
+        args.controller_rate,
+        report.violations.len(),
+        summary.bytes,
+        match &written {
+            Some(p) => format!(" written to {}", p.display()),
+            None => " (not written)".into(),
+        },
+        started.elapsed().as_secs_f64()
+    );
+    if args.json {
+        let v = serde_json::json!({
+            "legs": rows,
+            "samples": samples,
+            "verified_states": report.states,
+            "violations": report.violations.len(),
+            "not_converged": bad_legs,
+            "plan": written.as_ref().map(|p| p.display().to_string()),
+            "bytes": summary.bytes,
+            "ok": ok,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else if !args.quiet {
+        print_table(&rows);
+        println!("total: {total}");
+    }
+    if ok {
+        Ok(Outcome::Success)
+    } else {
+        let mut why = Vec::new();
+        if !bad_legs.is_empty() {
+            why.push(format!("legs not converged: {}", bad_legs.join(", ")));
+        }
+        if missing > 0 {
+            why.push(format!("{missing} legs could not be evaluated"));
+        }
+        if let Some(v) = report.violations.first() {
+            why.push(format!(
+                "{} verification violations (first: leg {} t = {:.3} s {} = {:.4})",
+                report.violations.len(),
+                v.leg,
+                v.t,
+                v.constraint,
+                v.value
+            ));
+        }
+        Ok(Outcome::Failure(format!(
+            "plan rejected, {} not written: {}",
+            args.out.display(),
+            why.join("; ")
+        )))
+    }
+}

@@ -1,0 +1,369 @@
+//! `raffaello-map report` / `map --report DIR`: SVG figures in the manner of the thesis'
+//! chapter 3, computed from a plan (joint angles with limits, reach margins, manipulability
+//! μ1..μ3, per-leg validation errors, a top view of the room with both EE paths) and an
+//! `index.html` linking them with the per-leg table. The SVG is written directly (no fonts or
+//! system libraries needed).
+
+use crate::cli::ReportArgs;
+use crate::config::load_facility;
+use crate::Outcome;
+use anyhow::Context;
+use gp12_kin::{fk, ik, jacobian, manipulability, IkRequest};
+use mapper::facility::Facility;
+use mapper::plan::{self, Plan};
+use std::fmt::Write as _;
+use std::path::Path;
+
+const W: f64 = 640.0;
+const H: f64 = 260.0;
+const COLORS: [&str; 6] = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"];
+
+struct Series<'a> {
+    name: &'a str,
+    color: &'a str,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A line plot panel at (ox, oy) of size W×H.
+fn panel(svg: &mut String, ox: f64, oy: f64, title: &str, xlabel: &str, ylabel: &str, series: &[Series<'_>]) {
+    let (ml, mr, mt, mb) = (60.0, 10.0, 22.0, 36.0);
+    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 - x0 < 1e-12 {
+        x1 = x0 + 1.0;
+    }
+    if y1 - y0 < 1e-12 {
+        y0 -= 0.5;
+        y1 += 0.5;
+    }
+    let pad = 0.05 * (y1 - y0);
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let sx = |x: f64| ox + ml + (x - x0) / (x1 - x0) * (W - ml - mr);
+    let sy = |y: f64| oy + mt + (y1 - y) / (y1 - y0) * (H - mt - mb);
+    let _ = write!(
+        svg,
+        r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="white" stroke="#444"/>"##,
+        ox + ml,
+        oy + mt,
+        W - ml - mr,
+        H - mt - mb
+    );
+    let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="13" text-anchor="middle">{}</text>"#, ox + W / 2.0, oy + 15.0, esc(title));
+    let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"#, ox + ml + (W - ml - mr) / 2.0, oy + H - 4.0, esc(xlabel));
+    let _ = write!(
+        svg,
+        r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,
+        ox + 12.0,
+        oy + H / 2.0,
+        ox + 12.0,
+        oy + H / 2.0,
+        esc(ylabel)
+    );
+    for k in 0..=4 {
+        let fx = x0 + (x1 - x0) * k as f64 / 4.0;
+        let fy = y0 + (y1 - y0) * k as f64 / 4.0;
+        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="middle">{}</text>"#, sx(fx), oy + H - mb + 13.0, fmt_num(fx));
+        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"#, ox + ml - 4.0, sy(fy) + 3.0, fmt_num(fy));
+        let _ = write!(svg, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ddd"/>"##, ox + ml, sy(fy), ox + W - mr, sy(fy));
+    }
+    for (i, s) in series.iter().enumerate() {
+        let mut d = String::new();
+        let mut pen = false;
+        for &(x, y) in &s.points {
+            if !(x.is_finite() && y.is_finite()) {
+                pen = false;
+                continue;
+            }
+            let _ = write!(d, "{}{:.1},{:.1} ", if pen { "L" } else { "M" }, sx(x), sy(y));
+            pen = true;
+        }
+        let _ = write!(
+            svg,
+            r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.2"{}/>"#,
+            s.color,
+            if s.dashed { r#" stroke-dasharray="5,3""# } else { "" }
+        );
+        if !s.name.is_empty() {
+            let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{}">{}</text>"#, ox + ml + 6.0 + 90.0 * i as f64, oy + mt + 12.0, s.color, esc(s.name));
+        }
+    }
+}
+
+fn fmt_num(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
+        format!("{v:.1e}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+fn svg_doc(w: f64, h: f64, body: &str) -> String {
+    format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif">{body}</svg>
+"#
+    )
+}
+
+/// Per-sample quantities recomputed from the plan's joints.
+struct Derived {
+    t: Vec<f64>,
+    q: [Vec<[f64; 6]>; 2],
+    reach: [Vec<f64>; 2],
+    mu_lin: [Vec<[f64; 3]>; 2],
+    ee_xy: [Vec<(f64, f64)>; 2],
+}
+
+fn derive(p: &Plan, f: &Facility) -> Derived {
+    let mut d = Derived {
+        t: Vec::new(),
+        q: [Vec::new(), Vec::new()],
+        reach: [Vec::new(), Vec::new()],
+        mu_lin: [Vec::new(), Vec::new()],
+        ee_xy: [Vec::new(), Vec::new()],
+    };
+    for leg in &p.legs {
+        let h = leg.record.hemisphere;
+        let robots = [f.robot(0, h), f.robot(1, h)];
+        for s in &leg.samples {
+            d.t.push(s.t());
+            for r in 0..2 {
+                d.q[r].push(s.q[r]);
+                let (reach, xy) = match fk(&robots[r], &s.q[r]) {
+                    Ok(out) => {
+                        let m = ik(&robots[r], &out.t_g_ee, &IkRequest::Nearest { previous: s.q[r] })
+                            .map(|i| i.reach_margin)
+                            .unwrap_or(f64::NAN);
+                        (m, (out.t_g_ee.translation.x, out.t_g_ee.translation.y))
+                    }
+                    Err(_) => (f64::NAN, (f64::NAN, f64::NAN)),
+                };
+                d.reach[r].push(reach);
+                d.ee_xy[r].push(xy);
+                let mu = jacobian(&robots[r], &s.q[r]).map(|j| manipulability(&j).linear).unwrap_or([f64::NAN; 3]);
+                d.mu_lin[r].push(mu);
+            }
+        }
+        // Break the lines between legs.
+        d.t.push(f64::NAN);
+        for r in 0..2 {
+            d.q[r].push([f64::NAN; 6]);
+            d.reach[r].push(f64::NAN);
+            d.ee_xy[r].push((f64::NAN, f64::NAN));
+            d.mu_lin[r].push([f64::NAN; 3]);
+        }
+    }
+    d
+}
+
+fn joints_figure(d: &Derived, f: &Facility, r: usize) -> String {
+    let lim = f.robots[r].limits();
+    let mut body = String::new();
+    for k in 0..6 {
+        let pts: Vec<(f64, f64)> = d.t.iter().zip(&d.q[r]).map(|(&t, q)| (t, q[k].to_degrees())).collect();
+        let (t0, t1) = (d.t.iter().cloned().fold(f64::INFINITY, f64::min), d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        let lo = lim.lower[k].to_degrees();
+        let hi = lim.upper[k].to_degrees();
+        let series = [
+            Series { name: "θ", color: COLORS[0], dashed: false, points: pts },
+            Series { name: "limits", color: "#d62728", dashed: true, points: vec![(t0, lo), (t1, lo)] },
+            Series { name: "", color: "#d62728", dashed: true, points: vec![(t0, hi), (t1, hi)] },
+        ];
+        let title = format!("GP12_{} θ{} ({})", r + 1, k + 1, plan::AXES[k].to_uppercase());
+        panel(&mut body, (k % 2) as f64 * W, (k / 2) as f64 * H, &title, "plan time [s]", "[deg]", &series);
+    }
+    svg_doc(2.0 * W, 3.0 * H, &body)
+}
+
+fn reach_figure(d: &Derived, f: &Facility) -> String {
+    let mut body = String::new();
+    let series: Vec<Series<'_>> = (0..2)
+        .map(|r| Series {
+            name: if r == 0 { "GP12_1" } else { "GP12_2" },
+            color: COLORS[r],
+            dashed: false,
+            points: d.t.iter().zip(&d.reach[r]).map(|(&t, &m)| (t, m)).collect(),
+        })
+        .chain(std::iter::once(Series {
+            name: "−δ_distance",
+            color: "#d62728",
+            dashed: true,
+            points: {
+                let t0 = d.t.iter().cloned().fold(f64::INFINITY, f64::min);
+                let t1 = d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                vec![(t0, -f.margins.distance_m), (t1, -f.margins.distance_m)]
+            },
+        }))
+        .collect();
+    panel(&mut body, 0.0, 0.0, "Reach margin (< 0 reachable)", "plan time [s]", "[m]", &series);
+    svg_doc(W, H, &body)
+}
+
+fn mu_figure(d: &Derived) -> String {
+    let mut body = String::new();
+    for r in 0..2 {
+        let series: Vec<Series<'_>> = (0..3)
+            .map(|k| Series {
+                name: ["μ1", "μ2", "μ3"][k],
+                color: COLORS[k],
+                dashed: false,
+                points: d.t.iter().zip(&d.mu_lin[r]).map(|(&t, m)| (t, m[k])).collect(),
+            })
+            .collect();
+        panel(&mut body, 0.0, r as f64 * H, &format!("GP12_{}: manipulability of A_v", r + 1), "plan time [s]", "", &series);
+    }
+    svg_doc(W, 2.0 * H, &body)
+}
+
+fn validation_figure(p: &Plan) -> String {
+    let keys = [
+        ("target_frame.position_abs_m", "ᵀr_C [m]"),
+        ("target_frame.velocity_abs_m_s", "ᵀv_C [m/s]"),
+        ("target_frame.camera_attitude_rad", "R_T/C [rad]"),
+        ("target_frame.sun_rad", "Sun [rad]"),
+        ("camera.max_px", "camera [px]"),
+        ("inertial_frame.position_abs_m", "ᴺr_C [m]"),
+    ];
+    let mut body = String::new();
+    let series: Vec<Series<'_>> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, (k, name))| Series {
+            name,
+            color: COLORS[i],
+            dashed: false,
+            points: p
+                .legs
+                .iter()
+                .map(|l| {
+                    let v = l.validation.as_ref().and_then(|v| v.errors.get(*k)).copied().unwrap_or(f64::NAN);
+                    (l.record.id as f64, v.max(1e-18).log10())
+                })
+                .collect(),
+        })
+        .collect();
+    panel(&mut body, 0.0, 0.0, "Validation: largest error per leg (log10)", "leg", "log10(error)", &series);
+    svg_doc(W, H, &body)
+}
+
+fn top_view(d: &Derived, f: &Facility) -> String {
+    let r = &f.room;
+    let series = vec![
+        Series {
+            name: "room",
+            color: "#444",
+            dashed: false,
+            points: vec![(r.east_x, r.north_y), (r.west_x, r.north_y), (r.west_x, r.south_y), (r.east_x, r.south_y), (r.east_x, r.north_y)],
+        },
+        Series { name: "GP12_1 EE", color: COLORS[0], dashed: false, points: d.ee_xy[0].clone() },
+        Series { name: "GP12_2 EE", color: COLORS[1], dashed: false, points: d.ee_xy[1].clone() },
+        Series {
+            name: "lamp beam",
+            color: "#e6b800",
+            dashed: true,
+            points: {
+                let p = f.lamp.position();
+                let e = p + f.lamp.beam().into_inner() * f.target_range.max_distance_m;
+                vec![(p.x, p.y), (e.x, e.y)]
+            },
+        },
+        Series {
+            name: "bases",
+            color: "#000",
+            dashed: false,
+            points: {
+                let a = f.robots[0].t_g_b().translation;
+                let b = f.robots[1].t_g_b().translation;
+                vec![(a.x, a.y), (b.x, b.y)]
+            },
+        },
+    ];
+    let mut body = String::new();
+    panel(&mut body, 0.0, 0.0, "Top view of the room ({G}): EE paths", "x [m]", "y [m]", &series);
+    svg_doc(W, H, &body)
+}
+
+/// Write every figure and `index.html` into `dir` for `plan` in `facility`.
+pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::Result<Vec<String>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let d = derive(p, f);
+    let figures = [
+        ("joints_gp12_1.svg", "GP12_1 joint angles with limits", joints_figure(&d, f, 0)),
+        ("joints_gp12_2.svg", "GP12_2 joint angles with limits", joints_figure(&d, f, 1)),
+        ("reach.svg", "Reach margins", reach_figure(&d, f)),
+        ("manipulability.svg", "Manipulability μ1..μ3", mu_figure(&d)),
+        ("validation.svg", "Validation errors per leg", validation_figure(p)),
+        ("top_view.svg", "Top view with EE paths", top_view(&d, f)),
+    ];
+    let mut html = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>raffaello-map report</title></head><body><h1>raffaello-map report</h1>\n<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\"><tr><th>leg</th><th>piece</th><th>hemisphere</th><th>samples</th><th>start [s]</th><th>end [s]</th><th>x1 [rad]</th><th>x2 [rad/s]</th><th>x3</th><th>cost</th><th>max g</th><th>status</th></tr>\n");
+    for l in &p.legs {
+        let r = &l.record;
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.4}</td><td>{:.3e}</td><td>{:.4}</td><td>{:.4}</td><td>{:.3e}</td><td>{}</td></tr>",
+            r.id, esc(&r.label), r.hemisphere, r.samples, r.time_range[0], r.time_range[1], r.x[0], r.x[1], r.x[2], r.cost, r.max_constraint, esc(&r.status)
+        );
+    }
+    html.push_str("</table>\n");
+    let mut names = Vec::new();
+    for (name, title, svg) in figures {
+        mapper::plan::write_atomically(&dir.join(name), svg.as_bytes())?;
+        let _ = writeln!(html, "<h2>{}</h2><p><a href=\"{name}\"><img src=\"{name}\" alt=\"{}\"></a></p>", esc(title), esc(title));
+        names.push(name.to_string());
+    }
+    html.push_str("</body></html>\n");
+    mapper::plan::write_atomically(&dir.join("index.html"), html.as_bytes())?;
+    names.push("index.html".into());
+    Ok(names)
+}
+
+/// Report for an in-memory map run (`map --report DIR`).
+pub(crate) fn write_report(dir: &Path, bytes: &[u8], f: &Facility) -> anyhow::Result<Vec<String>> {
+    let p = plan::read(bytes)?;
+    write_plan_report(dir, &p, f)
+}
+
+/// Run the command.
+pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
+    let (p, f) = match &args.plan {
+        Some(path) => {
+            let p = plan::read_file(path)?;
+            let f = match &args.facility {
+                Some(fp) => load_facility(Some(fp), &mut Vec::new())?,
+                None => Facility::from_toml_str(&p.facility_toml, &format!("{} (facility metadata)", path.display()))?,
+            };
+            (p, f)
+        }
+        None => {
+            let cfg = crate::config::MapConfig::from_args(&crate::cli::MapArgs {
+                facility: args.facility.clone(),
+                ..Default::default()
+            })?;
+            let run = crate::commands::map::solve(cfg, false, 10.0, false)?;
+            let (bytes, _) = plan::encode(&run.input)?;
+            (plan::read(&bytes)?, run.config.facility)
+        }
+    };
+    let names = write_plan_report(&args.out, &p, &f)?;
+    if !args.quiet {
+        for n in names {
+            println!("{}", args.out.join(n).display());
+        }
+    }
+    Ok(Outcome::Success)
+}

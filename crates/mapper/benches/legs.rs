@@ -1,0 +1,61 @@
+//! The whole embedded mission (all legs, downsampled, slicer on) on 1 and 2 threads.
+//!
+//! Run: `cargo bench -p raffaello-mapper --bench legs -- --warm-up-time 1 --measurement-time 3`.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use mapper::facility::Facility;
+use mapper::legs::{solve, LegStatus, SolveSettings};
+
+fn benches(c: &mut Criterion) {
+    let f = Facility::raffaello();
+    let legs = mapper::preprocess::legs(
+        mapper::itokawa::mission(),
+        &mapper::preprocess::Settings::default(),
+    )
+    .expect("embedded mission");
+    let samples: usize = legs.iter().map(|l| l.samples.len()).sum();
+    let s1 = SolveSettings {
+        threads: Some(1),
+        ..SolveSettings::default()
+    };
+    let out = solve(&f, &legs, &s1, None);
+    let conv = out
+        .iter()
+        .filter(|o| o.status == LegStatus::Converged)
+        .count();
+    eprintln!(
+        "mission: {} legs, {samples} samples -> {} pieces, {conv} converged",
+        legs.len(),
+        out.len()
+    );
+    for o in &out {
+        eprintln!(
+            "  {} depth {} n {} {:?} cost {:.4} max c {:.2e} it {} ev {}",
+            o.label,
+            o.depth,
+            o.leg.samples.len(),
+            o.status,
+            o.cost,
+            o.max_constraint,
+            o.iterations,
+            o.evaluations
+        );
+    }
+    let mut g = c.benchmark_group("legs");
+    g.sample_size(10);
+    for threads in [1usize, 2] {
+        let s = SolveSettings {
+            threads: Some(threads),
+            ..SolveSettings::default()
+        };
+        g.bench_function(format!("mission_{threads}_threads"), |b| {
+            b.iter(|| black_box(solve(&f, &legs, &s, None)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(legs_benches, benches);
+criterion_main!(legs_benches);

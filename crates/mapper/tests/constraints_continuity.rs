@@ -1,0 +1,88 @@
+//! Every constraint row and the cost are continuous functions of x, and where smooth their
+//! finite-difference gradients are consistent: on a piece of an embedded-mission leg, at
+//! random x, (1) a step of 1e-7 in any variable changes no value by more than 1e-4 (no
+//! jumps: IK branch, T turns, capsule closest-feature switches), and (2) the central
+//! differences with steps 1e-4 and 1e-6 (scaled) agree to 1e-3·(1 + |∂|) on at least 99 % of
+//! the rows (the rest are kinks such as |θ̇| at 0 or closest-point switches).
+
+use mapper::constraints::{CollisionModel, Constraints};
+use mapper::core::MapperCore;
+use mapper::facility::Facility;
+use mapper::legs::LegProblem;
+use mapper::sqp::Problem;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+#[test]
+fn rows_are_continuous_and_fd_consistent() {
+    let f = Facility::raffaello();
+    let legs = mapper::preprocess::legs(
+        mapper::itokawa::mission(),
+        &mapper::preprocess::Settings::default(),
+    )
+    .unwrap();
+    let mut leg = legs[8].clone();
+    leg.samples.truncate(12);
+    let core = MapperCore::new(&f, &leg).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for model in [CollisionModel::Capsules, CollisionModel::JointPoints] {
+        let cons = Constraints::new(&f, core.robots(), model).unwrap();
+        let mut p = LegProblem::new(&core, &cons, None, Default::default());
+        let m = p.n_constraints();
+        let scale = p.bounds().scale;
+        let (mut c0, mut ca, mut cb, mut cc, mut cd) = (
+            vec![0.0; m],
+            vec![0.0; m],
+            vec![0.0; m],
+            vec![0.0; m],
+            vec![0.0; m],
+        );
+        let mut consistent = 0usize;
+        let mut total = 0usize;
+        for _ in 0..6 {
+            let x = [
+                rng.gen_range(0.0..6.28),
+                rng.gen_range(-0.003..0.003),
+                rng.gen_range(0.3..0.9),
+            ];
+            let f0 = p.eval(&x, &mut c0).unwrap();
+            for i in 0..3 {
+                let mut xh = x;
+                xh[i] += 1e-7 * scale[i];
+                let fh = p.eval(&xh, &mut ca).unwrap();
+                assert!((fh - f0).abs() < 1e-4, "cost jumps along x{}", i + 1);
+                for (j, (a, b)) in ca.iter().zip(&c0).enumerate() {
+                    assert!(
+                        (a - b).abs() < 1e-4,
+                        "row {j} jumps along x{} at {x:?}: {b} → {a}",
+                        i + 1
+                    );
+                }
+                let d =
+                    |h: f64, cp: &mut Vec<f64>, cm: &mut Vec<f64>, p: &mut LegProblem<'_, '_>| {
+                        let (mut xp, mut xm) = (x, x);
+                        xp[i] += h * scale[i];
+                        xm[i] -= h * scale[i];
+                        p.eval(&xp, cp).unwrap();
+                        p.eval(&xm, cm).unwrap();
+                    };
+                d(1e-4, &mut ca, &mut cb, &mut p);
+                d(1e-6, &mut cc, &mut cd, &mut p);
+                for j in 0..m {
+                    let g1 = (ca[j] - cb[j]) / 2e-4;
+                    let g2 = (cc[j] - cd[j]) / 2e-6;
+                    total += 1;
+                    if (g1 - g2).abs() <= 1e-3 * (1.0 + g1.abs()) {
+                        consistent += 1;
+                    }
+                }
+            }
+        }
+        let frac = consistent as f64 / total as f64;
+        assert!(
+            frac >= 0.99,
+            "{model:?}: only {:.4} of the rows have consistent FD gradients",
+            frac
+        );
+    }
+}
