@@ -117,7 +117,11 @@ impl CameraModel {
     /// u = f_x x_d + c_x, v = f_y y_d + c_y.
     pub fn project(&self, p_c: &Vector3<f64>) -> Option<Pixel> {
         let (x_opt, y_opt, z_opt) = (p_c.y, p_c.z, p_c.x);
-        if !(z_opt > 0.0) || !x_opt.is_finite() || !y_opt.is_finite() || !z_opt.is_finite() {
+        if z_opt.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater)
+            || !x_opt.is_finite()
+            || !y_opt.is_finite()
+            || !z_opt.is_finite()
+        {
             return None;
         }
         let x = x_opt / z_opt;

@@ -541,6 +541,7 @@ impl Facility {
             let k = |f: &str| format!("robots[{i}].{f}");
             finite3(&r.base_xyz_m, &k("base_xyz_m"))?;
             finite3(&r.base_rpy_deg, &k("base_rpy_deg"))?;
+            #[allow(clippy::needless_range_loop)] // j indexes five parallel arrays
             for j in 0..6 {
                 let lo = r.lower_deg[j];
                 let hi = r.upper_deg[j];

@@ -366,8 +366,8 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
     inv.distance_rel = if d_ref > 0.0 { d_err / d_ref } else { d_err };
     report.target_frame = acc_t.finish();
     report.inertial_frame = acc_n.finish();
-    for r in 0..2 {
-        robotics_series(&series, r, &mut rob[r]);
+    for (r, e) in rob.iter_mut().enumerate() {
+        robotics_series(&series, r, e);
     }
     report.robotics = rob;
     report.camera = camera;
@@ -571,9 +571,14 @@ fn robotics_series(series: &Series, r: usize, e: &mut RoboticsErrors) {
     let mut qi = q(0);
     for k in 1..n {
         let h = t(k) - t(k - 1);
-        for j in 0..6 {
-            qi[j] += 0.5 * h * (qd(k - 1)[j] + qd(k)[j]);
-            e.integrated_vs_ik_rad[j] = e.integrated_vs_ik_rad[j].max((qi[j] - q(k)[j]).abs());
+        let (qa, qb, qk) = (qd(k - 1), qd(k), q(k));
+        for (j, (acc, err)) in qi
+            .iter_mut()
+            .zip(e.integrated_vs_ik_rad.iter_mut())
+            .enumerate()
+        {
+            *acc += 0.5 * h * (qa[j] + qb[j]);
+            *err = err.max((*acc - qk[j]).abs());
         }
     }
 }
