@@ -2,4 +2,9 @@
 //!
 //! One test binary (ripgrep's layout): each module covers one capability.
 
+/// fk / ik JSON lines.
 mod cli_kin;
+/// map, verify, inspect, facility, export-mission, report; exit codes.
+mod cli_map;
+/// Running the binary in fresh directories.
+mod util;

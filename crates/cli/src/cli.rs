@@ -339,8 +339,14 @@ mod tests {
 
     #[test]
     fn subcommands_parse() {
-        let a = Args::try_parse_from(["raffaello-map", "verify", "p.mcap", "--controller-rate", "500"])
-            .unwrap();
+        let a = Args::try_parse_from([
+            "raffaello-map",
+            "verify",
+            "p.mcap",
+            "--controller-rate",
+            "500",
+        ])
+        .unwrap();
         match a.command {
             Some(Command::Verify(v)) => {
                 assert_eq!(v.controller_rate, 500.0);
@@ -348,7 +354,8 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let a = Args::try_parse_from(["raffaello-map", "ik", "--all", "--branch", "b-minus"]).unwrap();
+        let a =
+            Args::try_parse_from(["raffaello-map", "ik", "--all", "--branch", "b-minus"]).unwrap();
         match a.command {
             Some(Command::Ik(i)) => {
                 assert!(i.all);

@@ -89,7 +89,9 @@ impl MapConfig {
                     );
                 }
                 facility.mockup.delta_l = s.0;
-                facility.validate().context("facility with the requested length scale")?;
+                facility
+                    .validate()
+                    .context("facility with the requested length scale")?;
                 s.0
             }
             None => facility.mockup.delta_l,

@@ -281,7 +281,11 @@ impl Scene {
             0.5 * (r.south_y + r.north_y),
             0.5 * (r.floor_z + r.ceiling_z),
         );
-        let (sx, sy, sz) = (r.west_x - r.east_x, r.south_y - r.north_y, r.ceiling_z - r.floor_z);
+        let (sx, sy, sz) = (
+            r.west_x - r.east_x,
+            r.south_y - r.north_y,
+            r.ceiling_z - r.floor_z,
+        );
         let at = |x: f64, y: f64, z: f64| Isometry3::translation(x, y, z);
         let thin = 0.01;
         let mut fixed = vec![
@@ -295,7 +299,14 @@ impl Scene {
             // The room's outline (walls and ceiling as an edge frame, so the view stays open).
             Shape {
                 kind: ShapeKind::Line {
-                    points: room_edges(r.east_x, r.west_x, r.north_y, r.south_y, r.floor_z, r.ceiling_z),
+                    points: room_edges(
+                        r.east_x,
+                        r.west_x,
+                        r.north_y,
+                        r.south_y,
+                        r.floor_z,
+                        r.ceiling_z,
+                    ),
                     thickness: 0.02,
                     segments: true,
                 },
@@ -303,9 +314,7 @@ impl Scene {
                 color: [0.3, 0.3, 0.3, 1.0],
             },
             Shape {
-                kind: ShapeKind::Cube {
-                    size: [sx, sy, sz],
-                },
+                kind: ShapeKind::Cube { size: [sx, sy, sz] },
                 pose: at(cx, cy, cz),
                 color: GREY,
             },
@@ -313,9 +322,19 @@ impl Scene {
         // Lamp body along the beam, stand down to the floor, beam line to max distance.
         let lamp = &f.lamp;
         let (a, b) = lamp.body_segment();
-        fixed.push(cylinder_shape(&a, &b, 2.0 * lamp.body_radius_m, [1.0, 0.9, 0.3, 1.0]));
+        fixed.push(cylinder_shape(
+            &a,
+            &b,
+            2.0 * lamp.body_radius_m,
+            [1.0, 0.9, 0.3, 1.0],
+        ));
         let foot = Point3::new(b.x, b.y, r.floor_z);
-        fixed.push(cylinder_shape(&b, &foot, 2.0 * lamp.stand_radius_m, [0.4, 0.4, 0.4, 1.0]));
+        fixed.push(cylinder_shape(
+            &b,
+            &foot,
+            2.0 * lamp.stand_radius_m,
+            [0.4, 0.4, 0.4, 1.0],
+        ));
         let end = lamp.position() + lamp.beam().into_inner() * f.target_range.max_distance_m;
         let p = lamp.position();
         fixed.push(Shape {
@@ -532,14 +551,24 @@ fn check_input(input: &PlanInput) -> Result<(), PlanError> {
             if !(s.t.is_finite() && s.t >= 0.0) || s.t <= prev {
                 return bad(
                     leg.id,
-                    format!("sample {k}: time {} s not finite, negative or not increasing", s.t),
+                    format!(
+                        "sample {k}: time {} s not finite, negative or not increasing",
+                        s.t
+                    ),
                 );
             }
             if to_ns(s.t) <= to_ns(prev.max(0.0)) && k > 0 {
-                return bad(leg.id, format!("sample {k}: less than 1 ns after the previous"));
+                return bad(
+                    leg.id,
+                    format!("sample {k}: less than 1 ns after the previous"),
+                );
             }
             prev = s.t;
-            let finite = s.q.iter().chain(s.qdot.iter()).flatten().all(|v| v.is_finite());
+            let finite =
+                s.q.iter()
+                    .chain(s.qdot.iter())
+                    .flatten()
+                    .all(|v| v.is_finite());
             if !finite {
                 return bad(leg.id, format!("sample {k}: non-finite joint value"));
             }
@@ -575,7 +604,11 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
         .create(Cursor::new(Vec::<u8>::new()))?;
 
     let js = w.add_schema(JOINT_STATE, "ros2msg", joint_state_schema().as_bytes())?;
-    let jt = w.add_schema(JOINT_TRAJECTORY, "ros2msg", joint_trajectory_schema().as_bytes())?;
+    let jt = w.add_schema(
+        JOINT_TRAJECTORY,
+        "ros2msg",
+        joint_trajectory_schema().as_bytes(),
+    )?;
     let tf = w.add_schema(
         foxglove::FRAME_TRANSFORMS,
         "jsonschema",
@@ -589,13 +622,20 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     let lg = w.add_schema(
         "raffaello.Leg",
         "jsonschema",
-        json_schema_of("raffaello.Leg", "One leg of the plan: range, solution x, optimiser status")
-            .as_bytes(),
+        json_schema_of(
+            "raffaello.Leg",
+            "One leg of the plan: range, solution x, optimiser status",
+        )
+        .as_bytes(),
     )?;
     let va = w.add_schema(
         "raffaello.Validation",
         "jsonschema",
-        json_schema_of("raffaello.Validation", "Largest validation errors of one leg").as_bytes(),
+        json_schema_of(
+            "raffaello.Validation",
+            "Largest validation errors of one leg",
+        )
+        .as_bytes(),
     )?;
     let none = BTreeMap::new();
     let ch_js = [
@@ -618,7 +658,10 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     run.insert("time_scale".into(), format!("{}", input.scaling.delta_t));
     run.insert("leg_gap_s".into(), format!("{}", input.leg_gap));
     run.insert("legs".into(), input.legs.len().to_string());
-    run.insert("time".into(), "plan time: ns from the first sample, facility seconds".into());
+    run.insert(
+        "time".into(),
+        "plan time: ns from the first sample, facility seconds".into(),
+    );
     for inp in &input.inputs {
         run.insert(format!("input.{}.name", inp.role), inp.name.clone());
         run.insert(format!("input.{}.sha256", inp.role), inp.sha256.clone());
@@ -629,7 +672,10 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     })?;
     let mut fac = BTreeMap::new();
     fac.insert("toml".to_string(), input.facility_toml.clone());
-    fac.insert("sha256".to_string(), sha256_hex(input.facility_toml.as_bytes()));
+    fac.insert(
+        "sha256".to_string(),
+        sha256_hex(input.facility_toml.as_bytes()),
+    );
     w.write_metadata(&mcap::records::Metadata {
         name: "facility".into(),
         metadata: fac,
@@ -735,8 +781,20 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
                     ]
                 })
                 .collect();
-            emit(&mut w, 4, ch_tf, ns, &json_bytes(&json!({ "transforms": transforms }))?)?;
-            emit(&mut w, 5, ch_sc, ns, &json_bytes(&scene_update(scene, s, ns))?)?;
+            emit(
+                &mut w,
+                4,
+                ch_tf,
+                ns,
+                &json_bytes(&json!({ "transforms": transforms }))?,
+            )?;
+            emit(
+                &mut w,
+                5,
+                ch_sc,
+                ns,
+                &json_bytes(&scene_update(scene, s, ns))?,
+            )?;
         }
         let end_ns = stamp_of(&leg.samples[n - 1]);
         let v = ValidationRecord {
@@ -817,12 +875,19 @@ fn scene_update(scene: &Scene, s: &PlanSample, ns: u64) -> Value {
         for k in 0..6 {
             let d = 2.0 * scene.link_radii[r][k];
             if let Some(arr) = links.get_mut("cylinders").and_then(Value::as_array_mut) {
-                arr.push(foxglove::cylinder_between(&pts[k], &pts[k + 1], d, ROBOT[r]));
+                arr.push(foxglove::cylinder_between(
+                    &pts[k],
+                    &pts[k + 1],
+                    d,
+                    ROBOT[r],
+                ));
             }
             if let Some(arr) = links.get_mut("spheres").and_then(Value::as_array_mut) {
                 let p = Isometry3::translation(pts[k].x, pts[k].y, pts[k].z);
-                arr.push(json!({"pose": foxglove::pose(&p), "size": {"x": d, "y": d, "z": d},
-                    "color": foxglove::color(ROBOT[r])}));
+                arr.push(
+                    json!({"pose": foxglove::pose(&p), "size": {"x": d, "y": d, "z": d},
+                    "color": foxglove::color(ROBOT[r])}),
+                );
             }
         }
         entities.push(links);
@@ -926,7 +991,11 @@ fn message_error(topic: &str, sequence: u32, reason: impl Into<String>) -> PlanE
 
 fn joints(v: &[f64], topic: &str, seq: u32, what: &str) -> Result<Joints, PlanError> {
     if v.len() != 6 {
-        return Err(message_error(topic, seq, format!("{what} has {} values, not 6", v.len())));
+        return Err(message_error(
+            topic,
+            seq,
+            format!("{what} has {} values, not 6", v.len()),
+        ));
     }
     let mut q = [0.0; 6];
     q.copy_from_slice(v);
@@ -987,12 +1056,21 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
         match topic {
             "/gp12_1/joint_states" | "/gp12_2/joint_states" => {
                 let r = usize::from(topic == "/gp12_2/joint_states");
-                let m = JointState::decode(data).map_err(|e| message_error(topic, seq, e.to_string()))?;
+                let m = JointState::decode(data)
+                    .map_err(|e| message_error(topic, seq, e.to_string()))?;
                 if m.name.as_slice() != names[r].as_slice() {
-                    return Err(message_error(topic, seq, format!("joint names {:?}", m.name)));
+                    return Err(message_error(
+                        topic,
+                        seq,
+                        format!("joint names {:?}", m.name),
+                    ));
                 }
                 if m.header.stamp.nanos() != msg.log_time {
-                    return Err(message_error(topic, seq, "header stamp differs from log time"));
+                    return Err(message_error(
+                        topic,
+                        seq,
+                        "header stamp differs from log time",
+                    ));
                 }
                 let q = joints(&m.position, topic, seq, "position")?;
                 let qd = joints(&m.velocity, topic, seq, "velocity")?;
@@ -1032,7 +1110,9 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
         )));
     }
     if records.len() != trajectories[0].len() || records.len() != trajectories[1].len() {
-        return Err(PlanError::Structure("one trajectory per robot and leg expected".into()));
+        return Err(PlanError::Structure(
+            "one trajectory per robot and leg expected".into(),
+        ));
     }
     let mut legs = Vec::with_capacity(records.len());
     let mut next = 0usize;
@@ -1122,7 +1202,11 @@ fn check_crcs(b: &[u8]) -> Result<(), PlanError> {
     }
     let summary_start = u64_at(b, footer + 9) as usize;
     let summary_crc = u32_at(b, footer + 25);
-    let data_end = if summary_start == 0 { footer } else { summary_start };
+    let data_end = if summary_start == 0 {
+        footer
+    } else {
+        summary_start
+    };
     if data_end < MAGIC + DATA_END || data_end > footer {
         return bad("summary offset outside the file");
     }
@@ -1134,7 +1218,10 @@ fn check_crcs(b: &[u8]) -> Result<(), PlanError> {
     if data_crc != 0 && crc32fast::hash(&b[..de]) != data_crc {
         return bad("data section CRC mismatch (damaged file)");
     }
-    if summary_start != 0 && summary_crc != 0 && crc32fast::hash(&b[summary_start..footer + 25]) != summary_crc {
+    if summary_start != 0
+        && summary_crc != 0
+        && crc32fast::hash(&b[summary_start..footer + 25]) != summary_crc
+    {
         return bad("summary section CRC mismatch (damaged file)");
     }
     Ok(())

@@ -8,8 +8,7 @@ use std::process::Command;
 use mapper::facility::Facility;
 use mapper::leg::{Hemisphere, Scaling};
 use mapper::plan::{
-    self, InputRecord, JointState, JointTrajectory, PlanInput, PlanLeg, PlanSample, Scene,
-    TOPICS,
+    self, InputRecord, JointState, JointTrajectory, PlanInput, PlanLeg, PlanSample, Scene, TOPICS,
 };
 use nalgebra::{Isometry3, Point3};
 
@@ -168,10 +167,15 @@ fn every_message_decodes_back_to_the_input() {
     }
 
     // Summary: indexed, chunked, metadata present.
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary section");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("summary section");
     assert!(!summary.chunk_indexes.is_empty());
     assert_eq!(summary.metadata_indexes.len(), 2);
-    assert_eq!(summary.stats.as_ref().unwrap().message_count as usize, 4 * n + 2 * 2 + 4);
+    assert_eq!(
+        summary.stats.as_ref().unwrap().message_count as usize,
+        4 * n + 2 * 2 + 4
+    );
     let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[1]).unwrap();
     assert_eq!(meta.name, "facility");
     assert_eq!(meta.metadata["toml"], inp.facility_toml);
@@ -207,7 +211,11 @@ fn damaged_files_are_rejected() {
     for at in (8..bytes.len() - 8).step_by(step) {
         let mut flipped = bytes.clone();
         flipped[at] ^= 0x5a;
-        assert!(plan::read(&flipped).is_err(), "flip at {at} of {} not detected", bytes.len());
+        assert!(
+            plan::read(&flipped).is_err(),
+            "flip at {at} of {} not detected",
+            bytes.len()
+        );
     }
     // Not an MCAP at all.
     assert!(plan::read(b"hello").is_err());

@@ -7,12 +7,18 @@ use crate::Outcome;
 use anyhow::Context;
 
 /// File names written, in order: spacecraft OEM, target AEM, Sun OEM, CSV.
-pub(crate) const FILES: [&str; 4] = ["itokawa-sc.oem", "itokawa-att.aem", "itokawa-sun.oem", "itokawa.csv"];
+pub(crate) const FILES: [&str; 4] = [
+    "itokawa-sc.oem",
+    "itokawa-att.aem",
+    "itokawa-sun.oem",
+    "itokawa.csv",
+];
 
 /// Run the command.
 pub(crate) fn run(args: &ExportMissionArgs) -> anyhow::Result<Outcome> {
     let m = mapper::itokawa::mission();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let texts = [
         mapper::export::oem(m),
         mapper::export::aem(m),

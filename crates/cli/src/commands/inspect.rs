@@ -8,9 +8,14 @@ use mapper::plan;
 
 /// Run the command.
 pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
-    let p = plan::read_file(&args.plan).with_context(|| format!("cannot inspect {}", args.plan.display()))?;
+    let p = plan::read_file(&args.plan)
+        .with_context(|| format!("cannot inspect {}", args.plan.display()))?;
     if args.json {
-        let legs: Vec<_> = p.legs.iter().map(|l| serde_json::json!({"record": l.record, "validation": l.validation})).collect();
+        let legs: Vec<_> = p
+            .legs
+            .iter()
+            .map(|l| serde_json::json!({"record": l.record, "validation": l.validation}))
+            .collect();
         let v = serde_json::json!({
             "run": p.run,
             "library": p.library,
@@ -29,14 +34,30 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             println!("  {k:<24} {v}");
         }
     }
-    println!("  facility     {} bytes of TOML, sha256 {}", p.facility_toml.len(), plan::sha256_hex(p.facility_toml.as_bytes()));
+    println!(
+        "  facility     {} bytes of TOML, sha256 {}",
+        p.facility_toml.len(),
+        plan::sha256_hex(p.facility_toml.as_bytes())
+    );
     println!("  chunks       {}", p.chunks);
     for (t, n) in &p.messages {
         println!("  topic {t:<28} {n} messages");
     }
     println!(
         "{:>4} {:>8} {:>5} {:>8} {:>11} {:>11} {:>9} {:>10} {:>7} {:>10} {:>10} {:>16} {:>5}",
-        "leg", "piece", "hemi", "samples", "start [s]", "end [s]", "x1 [rad]", "x2 [rad/s]", "x3", "cost", "max g", "status", "iter"
+        "leg",
+        "piece",
+        "hemi",
+        "samples",
+        "start [s]",
+        "end [s]",
+        "x1 [rad]",
+        "x2 [rad/s]",
+        "x3",
+        "cost",
+        "max g",
+        "status",
+        "iter"
     );
     for l in &p.legs {
         let r = &l.record;

@@ -43,7 +43,6 @@ where
         }
     }
     if failed > 0 {
-        tracing::warn!("{failed} input line(s) failed");
         Ok(Outcome::Failure(format!("{failed} input line(s) failed")))
     } else {
         Ok(Outcome::Success)
@@ -160,7 +159,11 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         assert_eq!(lines[0], "{\"a\":1.0}");
-        assert!(lines[1].starts_with("{\"error\":\"not JSON"), "{}", lines[1]);
+        assert!(
+            lines[1].starts_with("{\"error\":\"not JSON"),
+            "{}",
+            lines[1]
+        );
         assert!(lines[1].contains("\"line\":3"));
         assert!(lines[2].contains("\"line\":4"));
         assert!(matches!(outcome, Outcome::Failure(_)));
@@ -172,13 +175,19 @@ mod tests {
         let t = transform(&ok, "T", 1e-6).unwrap();
         assert_eq!(t.translation.vector.z, 3.0);
         let scaled = serde_json::json!({"T": [[2,0,0,1],[0,1,0,2],[0,0,1,3],[0,0,0,1]]});
-        assert!(transform(&scaled, "T", 1e-6).unwrap_err().contains("orthonormal"));
+        assert!(transform(&scaled, "T", 1e-6)
+            .unwrap_err()
+            .contains("orthonormal"));
         let mirror = serde_json::json!({"T": [[-1,0,0,1],[0,1,0,2],[0,0,1,3],[0,0,0,1]]});
-        assert!(transform(&mirror, "T", 1e-6).unwrap_err().contains("reflection"));
+        assert!(transform(&mirror, "T", 1e-6)
+            .unwrap_err()
+            .contains("reflection"));
         let short = serde_json::json!({"T": [[1,0,0,1],[0,1,0,2],[0,0,1,3]]});
         assert!(transform(&short, "T", 1e-6).unwrap_err().contains("4 rows"));
         let bottom = serde_json::json!({"T": [[1,0,0,1],[0,1,0,2],[0,0,1,3],[0,0,1,1]]});
-        assert!(transform(&bottom, "T", 1e-6).unwrap_err().contains("bottom row"));
+        assert!(transform(&bottom, "T", 1e-6)
+            .unwrap_err()
+            .contains("bottom row"));
         let back = rows(&t);
         assert_eq!(back[0], [1.0, 0.0, 0.0, 1.0]);
     }

@@ -82,7 +82,11 @@ fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, f64>) {
         }
         Value::Object(m) => {
             for (k, v) in m {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten(&key, v, out);
             }
         }
@@ -96,12 +100,22 @@ fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, f64>) {
 }
 
 /// Solve and build the plan input (no I/O besides the progress bar).
-pub(crate) fn solve(config: MapConfig, record_timings: bool, leg_gap: f64, show_progress: bool) -> anyhow::Result<MapRun> {
+pub(crate) fn solve(
+    config: MapConfig,
+    record_timings: bool,
+    leg_gap: f64,
+    show_progress: bool,
+) -> anyhow::Result<MapRun> {
     let legs = mapper::preprocess::legs(&config.mission, &config.pre)?;
     anyhow::ensure!(!legs.is_empty(), "the mission gives no legs to map");
-    tracing::info!("{} legs from {} mission samples", legs.len(), config.mission.samples.len());
+    tracing::info!(
+        "{} legs from {} mission samples",
+        legs.len(),
+        config.mission.samples.len()
+    );
     let bar = if show_progress {
-        let b = ProgressBar::with_draw_target(Some(legs.len() as u64), ProgressDrawTarget::stderr());
+        let b =
+            ProgressBar::with_draw_target(Some(legs.len() as u64), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template("{spinner} legs {pos}/{len} [{bar:30}] {elapsed} {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -124,7 +138,11 @@ pub(crate) fn solve(config: MapConfig, record_timings: bool, leg_gap: f64, show_
     let mut plan_legs = Vec::with_capacity(outcomes.len());
     for (id, o) in outcomes.iter().enumerate() {
         if o.eval.samples.is_empty() {
-            tracing::warn!("leg {}: no evaluation ({}), left out of the plan", o.label, status_str(&o.status));
+            tracing::warn!(
+                "leg {}: no evaluation ({}), left out of the plan",
+                o.label,
+                status_str(&o.status)
+            );
             continue;
         }
         let report = mapper::validation::validate_leg(f, &o.leg, &o.eval);
@@ -166,9 +184,18 @@ pub(crate) fn solve(config: MapConfig, record_timings: bool, leg_gap: f64, show_
     let mut run = BTreeMap::new();
     run.insert("mission.name".into(), config.mission.name.clone());
     run.insert("mission.epoch0".into(), config.mission.epoch0.clone());
-    run.insert("mission.samples".into(), config.mission.samples.len().to_string());
-    run.insert("time_scale.mode".into(), format!("{:?}", config.pre.time_scale));
-    run.insert("solver.settings".into(), serde_json::to_string(&config.solve)?);
+    run.insert(
+        "mission.samples".into(),
+        config.mission.samples.len().to_string(),
+    );
+    run.insert(
+        "time_scale.mode".into(),
+        format!("{:?}", config.pre.time_scale),
+    );
+    run.insert(
+        "solver.settings".into(),
+        serde_json::to_string(&config.solve)?,
+    );
     let input = PlanInput {
         tool: TOOL.into(),
         inputs: config.inputs.clone(),
@@ -176,10 +203,17 @@ pub(crate) fn solve(config: MapConfig, record_timings: bool, leg_gap: f64, show_
         leg_gap,
         facility_toml: f.to_toml(),
         run,
-        scene: [Scene::from_facility(f, Hemisphere::North), Scene::from_facility(f, Hemisphere::South)],
+        scene: [
+            Scene::from_facility(f, Hemisphere::North),
+            Scene::from_facility(f, Hemisphere::South),
+        ],
         legs: plan_legs,
     };
-    Ok(MapRun { config, outcomes, input })
+    Ok(MapRun {
+        config,
+        outcomes,
+        input,
+    })
 }
 
 fn rows(run: &MapRun) -> Vec<LegRow> {
@@ -205,7 +239,18 @@ fn rows(run: &MapRun) -> Vec<LegRow> {
 fn print_table(rows: &[LegRow]) {
     println!(
         "{:>4} {:>8} {:>5} {:>8} {:>9} {:>9} {:>10} {:>7} {:>10} {:>16} {:>5} {:>7}",
-        "leg", "piece", "hemi", "samples", "dur [s]", "x1 [rad]", "x2 [rad/s]", "x3", "cost", "status", "iter", "time[s]"
+        "leg",
+        "piece",
+        "hemi",
+        "samples",
+        "dur [s]",
+        "x1 [rad]",
+        "x2 [rad/s]",
+        "x3",
+        "cost",
+        "status",
+        "iter",
+        "time[s]"
     );
     for r in rows {
         println!(
@@ -236,7 +281,11 @@ fn rejected_path(out: &std::path::Path) -> PathBuf {
 }
 
 /// Verify encoded plan bytes against the facility; returns the violation count and a message.
-pub(crate) fn verify_bytes(bytes: &[u8], facility: &Facility, rate: f64) -> anyhow::Result<verify::VerifyReport> {
+pub(crate) fn verify_bytes(
+    bytes: &[u8],
+    facility: &Facility,
+    rate: f64,
+) -> anyhow::Result<verify::VerifyReport> {
     let plan = plan::read(bytes)?;
     verify::verify_plan(&plan, facility, rate)
 }
@@ -247,8 +296,11 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     let config = MapConfig::from_args(args)?;
     let show = !args.quiet && std::io::stderr().is_terminal();
     let run = solve(config, args.record_timings, args.leg_gap, show)?;
+    tracing::info!("solved in {:.2} s", started.elapsed().as_secs_f64());
     let (bytes, summary) = plan::encode(&run.input)?;
+    tracing::info!("encoded {} bytes at {:.2} s", bytes.len(), started.elapsed().as_secs_f64());
     let report = verify_bytes(&bytes, &run.config.facility, args.controller_rate)?;
+    tracing::info!("verified {} states at {:.2} s", report.states, started.elapsed().as_secs_f64());
     let rows = rows(&run);
     let bad_legs: Vec<String> = run
         .outcomes

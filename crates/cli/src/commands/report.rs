@@ -16,7 +16,9 @@ use std::path::Path;
 
 const W: f64 = 640.0;
 const H: f64 = 260.0;
-const COLORS: [&str; 6] = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"];
+const COLORS: [&str; 6] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
+];
 
 struct Series<'a> {
     name: &'a str,
@@ -26,14 +28,32 @@ struct Series<'a> {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// A line plot panel at (ox, oy) of size W×H.
-fn panel(svg: &mut String, ox: f64, oy: f64, title: &str, xlabel: &str, ylabel: &str, series: &[Series<'_>]) {
+fn panel(
+    svg: &mut String,
+    ox: f64,
+    oy: f64,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series<'_>],
+) {
     let (ml, mr, mt, mb) = (60.0, 10.0, 22.0, 36.0);
-    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(x, y) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -62,8 +82,20 @@ fn panel(svg: &mut String, ox: f64, oy: f64, title: &str, xlabel: &str, ylabel: 
         W - ml - mr,
         H - mt - mb
     );
-    let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="13" text-anchor="middle">{}</text>"#, ox + W / 2.0, oy + 15.0, esc(title));
-    let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"#, ox + ml + (W - ml - mr) / 2.0, oy + H - 4.0, esc(xlabel));
+    let _ = write!(
+        svg,
+        r#"<text x="{:.1}" y="{:.1}" font-size="13" text-anchor="middle">{}</text>"#,
+        ox + W / 2.0,
+        oy + 15.0,
+        esc(title)
+    );
+    let _ = write!(
+        svg,
+        r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"#,
+        ox + ml + (W - ml - mr) / 2.0,
+        oy + H - 4.0,
+        esc(xlabel)
+    );
     let _ = write!(
         svg,
         r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,
@@ -76,9 +108,28 @@ fn panel(svg: &mut String, ox: f64, oy: f64, title: &str, xlabel: &str, ylabel: 
     for k in 0..=4 {
         let fx = x0 + (x1 - x0) * k as f64 / 4.0;
         let fy = y0 + (y1 - y0) * k as f64 / 4.0;
-        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="middle">{}</text>"#, sx(fx), oy + H - mb + 13.0, fmt_num(fx));
-        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"#, ox + ml - 4.0, sy(fy) + 3.0, fmt_num(fy));
-        let _ = write!(svg, r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ddd"/>"##, ox + ml, sy(fy), ox + W - mr, sy(fy));
+        let _ = write!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="middle">{}</text>"#,
+            sx(fx),
+            oy + H - mb + 13.0,
+            fmt_num(fx)
+        );
+        let _ = write!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"#,
+            ox + ml - 4.0,
+            sy(fy) + 3.0,
+            fmt_num(fy)
+        );
+        let _ = write!(
+            svg,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ddd"/>"##,
+            ox + ml,
+            sy(fy),
+            ox + W - mr,
+            sy(fy)
+        );
     }
     for (i, s) in series.iter().enumerate() {
         let mut d = String::new();
@@ -88,17 +139,34 @@ fn panel(svg: &mut String, ox: f64, oy: f64, title: &str, xlabel: &str, ylabel: 
                 pen = false;
                 continue;
             }
-            let _ = write!(d, "{}{:.1},{:.1} ", if pen { "L" } else { "M" }, sx(x), sy(y));
+            let _ = write!(
+                d,
+                "{}{:.1},{:.1} ",
+                if pen { "L" } else { "M" },
+                sx(x),
+                sy(y)
+            );
             pen = true;
         }
         let _ = write!(
             svg,
             r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.2"{}/>"#,
             s.color,
-            if s.dashed { r#" stroke-dasharray="5,3""# } else { "" }
+            if s.dashed {
+                r#" stroke-dasharray="5,3""#
+            } else {
+                ""
+            }
         );
         if !s.name.is_empty() {
-            let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{}">{}</text>"#, ox + ml + 6.0 + 90.0 * i as f64, oy + mt + 12.0, s.color, esc(s.name));
+            let _ = write!(
+                svg,
+                r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{}">{}</text>"#,
+                ox + ml + 6.0 + 90.0 * i as f64,
+                oy + mt + 12.0,
+                s.color,
+                esc(s.name)
+            );
         }
     }
 }
@@ -146,16 +214,22 @@ fn derive(p: &Plan, f: &Facility) -> Derived {
                 d.q[r].push(s.q[r]);
                 let (reach, xy) = match fk(&robots[r], &s.q[r]) {
                     Ok(out) => {
-                        let m = ik(&robots[r], &out.t_g_ee, &IkRequest::Nearest { previous: s.q[r] })
-                            .map(|i| i.reach_margin)
-                            .unwrap_or(f64::NAN);
+                        let m = ik(
+                            &robots[r],
+                            &out.t_g_ee,
+                            &IkRequest::Nearest { previous: s.q[r] },
+                        )
+                        .map(|i| i.reach_margin)
+                        .unwrap_or(f64::NAN);
                         (m, (out.t_g_ee.translation.x, out.t_g_ee.translation.y))
                     }
                     Err(_) => (f64::NAN, (f64::NAN, f64::NAN)),
                 };
                 d.reach[r].push(reach);
                 d.ee_xy[r].push(xy);
-                let mu = jacobian(&robots[r], &s.q[r]).map(|j| manipulability(&j).linear).unwrap_or([f64::NAN; 3]);
+                let mu = jacobian(&robots[r], &s.q[r])
+                    .map(|j| manipulability(&j).linear)
+                    .unwrap_or([f64::NAN; 3]);
                 d.mu_lin[r].push(mu);
             }
         }
@@ -175,17 +249,52 @@ fn joints_figure(d: &Derived, f: &Facility, r: usize) -> String {
     let lim = f.robots[r].limits();
     let mut body = String::new();
     for k in 0..6 {
-        let pts: Vec<(f64, f64)> = d.t.iter().zip(&d.q[r]).map(|(&t, q)| (t, q[k].to_degrees())).collect();
-        let (t0, t1) = (d.t.iter().cloned().fold(f64::INFINITY, f64::min), d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        let pts: Vec<(f64, f64)> =
+            d.t.iter()
+                .zip(&d.q[r])
+                .map(|(&t, q)| (t, q[k].to_degrees()))
+                .collect();
+        let (t0, t1) = (
+            d.t.iter().cloned().fold(f64::INFINITY, f64::min),
+            d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        );
         let lo = lim.lower[k].to_degrees();
         let hi = lim.upper[k].to_degrees();
         let series = [
-            Series { name: "θ", color: COLORS[0], dashed: false, points: pts },
-            Series { name: "limits", color: "#d62728", dashed: true, points: vec![(t0, lo), (t1, lo)] },
-            Series { name: "", color: "#d62728", dashed: true, points: vec![(t0, hi), (t1, hi)] },
+            Series {
+                name: "θ",
+                color: COLORS[0],
+                dashed: false,
+                points: pts,
+            },
+            Series {
+                name: "limits",
+                color: "#d62728",
+                dashed: true,
+                points: vec![(t0, lo), (t1, lo)],
+            },
+            Series {
+                name: "",
+                color: "#d62728",
+                dashed: true,
+                points: vec![(t0, hi), (t1, hi)],
+            },
         ];
-        let title = format!("GP12_{} θ{} ({})", r + 1, k + 1, plan::AXES[k].to_uppercase());
-        panel(&mut body, (k % 2) as f64 * W, (k / 2) as f64 * H, &title, "plan time [s]", "[deg]", &series);
+        let title = format!(
+            "GP12_{} θ{} ({})",
+            r + 1,
+            k + 1,
+            plan::AXES[k].to_uppercase()
+        );
+        panel(
+            &mut body,
+            (k % 2) as f64 * W,
+            (k / 2) as f64 * H,
+            &title,
+            "plan time [s]",
+            "[deg]",
+            &series,
+        );
     }
     svg_doc(2.0 * W, 3.0 * H, &body)
 }
@@ -210,7 +319,15 @@ fn reach_figure(d: &Derived, f: &Facility) -> String {
             },
         }))
         .collect();
-    panel(&mut body, 0.0, 0.0, "Reach margin (< 0 reachable)", "plan time [s]", "[m]", &series);
+    panel(
+        &mut body,
+        0.0,
+        0.0,
+        "Reach margin (< 0 reachable)",
+        "plan time [s]",
+        "[m]",
+        &series,
+    );
     svg_doc(W, H, &body)
 }
 
@@ -222,10 +339,23 @@ fn mu_figure(d: &Derived) -> String {
                 name: ["μ1", "μ2", "μ3"][k],
                 color: COLORS[k],
                 dashed: false,
-                points: d.t.iter().zip(&d.mu_lin[r]).map(|(&t, m)| (t, m[k])).collect(),
+                points: d
+                    .t
+                    .iter()
+                    .zip(&d.mu_lin[r])
+                    .map(|(&t, m)| (t, m[k]))
+                    .collect(),
             })
             .collect();
-        panel(&mut body, 0.0, r as f64 * H, &format!("GP12_{}: manipulability of A_v", r + 1), "plan time [s]", "", &series);
+        panel(
+            &mut body,
+            0.0,
+            r as f64 * H,
+            &format!("GP12_{}: manipulability of A_v", r + 1),
+            "plan time [s]",
+            "",
+            &series,
+        );
     }
     svg_doc(W, 2.0 * H, &body)
 }
@@ -251,13 +381,26 @@ fn validation_figure(p: &Plan) -> String {
                 .legs
                 .iter()
                 .map(|l| {
-                    let v = l.validation.as_ref().and_then(|v| v.errors.get(*k)).copied().unwrap_or(f64::NAN);
+                    let v = l
+                        .validation
+                        .as_ref()
+                        .and_then(|v| v.errors.get(*k))
+                        .copied()
+                        .unwrap_or(f64::NAN);
                     (l.record.id as f64, v.max(1e-18).log10())
                 })
                 .collect(),
         })
         .collect();
-    panel(&mut body, 0.0, 0.0, "Validation: largest error per leg (log10)", "leg", "log10(error)", &series);
+    panel(
+        &mut body,
+        0.0,
+        0.0,
+        "Validation: largest error per leg (log10)",
+        "leg",
+        "log10(error)",
+        &series,
+    );
     svg_doc(W, H, &body)
 }
 
@@ -268,10 +411,26 @@ fn top_view(d: &Derived, f: &Facility) -> String {
             name: "room",
             color: "#444",
             dashed: false,
-            points: vec![(r.east_x, r.north_y), (r.west_x, r.north_y), (r.west_x, r.south_y), (r.east_x, r.south_y), (r.east_x, r.north_y)],
+            points: vec![
+                (r.east_x, r.north_y),
+                (r.west_x, r.north_y),
+                (r.west_x, r.south_y),
+                (r.east_x, r.south_y),
+                (r.east_x, r.north_y),
+            ],
         },
-        Series { name: "GP12_1 EE", color: COLORS[0], dashed: false, points: d.ee_xy[0].clone() },
-        Series { name: "GP12_2 EE", color: COLORS[1], dashed: false, points: d.ee_xy[1].clone() },
+        Series {
+            name: "GP12_1 EE",
+            color: COLORS[0],
+            dashed: false,
+            points: d.ee_xy[0].clone(),
+        },
+        Series {
+            name: "GP12_2 EE",
+            color: COLORS[1],
+            dashed: false,
+            points: d.ee_xy[1].clone(),
+        },
         Series {
             name: "lamp beam",
             color: "#e6b800",
@@ -294,7 +453,15 @@ fn top_view(d: &Derived, f: &Facility) -> String {
         },
     ];
     let mut body = String::new();
-    panel(&mut body, 0.0, 0.0, "Top view of the room ({G}): EE paths", "x [m]", "y [m]", &series);
+    panel(
+        &mut body,
+        0.0,
+        0.0,
+        "Top view of the room ({G}): EE paths",
+        "x [m]",
+        "y [m]",
+        &series,
+    );
     svg_doc(W, H, &body)
 }
 
@@ -303,11 +470,23 @@ pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::R
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let d = derive(p, f);
     let figures = [
-        ("joints_gp12_1.svg", "GP12_1 joint angles with limits", joints_figure(&d, f, 0)),
-        ("joints_gp12_2.svg", "GP12_2 joint angles with limits", joints_figure(&d, f, 1)),
+        (
+            "joints_gp12_1.svg",
+            "GP12_1 joint angles with limits",
+            joints_figure(&d, f, 0),
+        ),
+        (
+            "joints_gp12_2.svg",
+            "GP12_2 joint angles with limits",
+            joints_figure(&d, f, 1),
+        ),
         ("reach.svg", "Reach margins", reach_figure(&d, f)),
         ("manipulability.svg", "Manipulability μ1..μ3", mu_figure(&d)),
-        ("validation.svg", "Validation errors per leg", validation_figure(p)),
+        (
+            "validation.svg",
+            "Validation errors per leg",
+            validation_figure(p),
+        ),
         ("top_view.svg", "Top view with EE paths", top_view(&d, f)),
     ];
     let mut html = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>raffaello-map report</title></head><body><h1>raffaello-map report</h1>\n<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\"><tr><th>leg</th><th>piece</th><th>hemisphere</th><th>samples</th><th>start [s]</th><th>end [s]</th><th>x1 [rad]</th><th>x2 [rad/s]</th><th>x3</th><th>cost</th><th>max g</th><th>status</th></tr>\n");
@@ -323,7 +502,12 @@ pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::R
     let mut names = Vec::new();
     for (name, title, svg) in figures {
         mapper::plan::write_atomically(&dir.join(name), svg.as_bytes())?;
-        let _ = writeln!(html, "<h2>{}</h2><p><a href=\"{name}\"><img src=\"{name}\" alt=\"{}\"></a></p>", esc(title), esc(title));
+        let _ = writeln!(
+            html,
+            "<h2>{}</h2><p><a href=\"{name}\"><img src=\"{name}\" alt=\"{}\"></a></p>",
+            esc(title),
+            esc(title)
+        );
         names.push(name.to_string());
     }
     html.push_str("</body></html>\n");
@@ -345,7 +529,10 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             let p = plan::read_file(path)?;
             let f = match &args.facility {
                 Some(fp) => load_facility(Some(fp), &mut Vec::new())?,
-                None => Facility::from_toml_str(&p.facility_toml, &format!("{} (facility metadata)", path.display()))?,
+                None => Facility::from_toml_str(
+                    &p.facility_toml,
+                    &format!("{} (facility metadata)", path.display()),
+                )?,
             };
             (p, f)
         }

@@ -48,8 +48,18 @@ pub(crate) fn hermite(
     s: f64,
 ) -> (Joints, Joints) {
     let (s2, s3) = (s * s, s * s * s);
-    let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
-    let (d00, d10, d01, d11) = (6.0 * s2 - 6.0 * s, 3.0 * s2 - 4.0 * s + 1.0, -6.0 * s2 + 6.0 * s, 3.0 * s2 - 2.0 * s);
+    let (h00, h10, h01, h11) = (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    );
+    let (d00, d10, d01, d11) = (
+        6.0 * s2 - 6.0 * s,
+        3.0 * s2 - 4.0 * s + 1.0,
+        -6.0 * s2 + 6.0 * s,
+        3.0 * s2 - 2.0 * s,
+    );
     let mut q = [0.0; 6];
     let mut qd = [0.0; 6];
     for k in 0..6 {
@@ -59,7 +69,12 @@ pub(crate) fn hermite(
     (q, qd)
 }
 
-fn rows(leg: usize, t: f64, between: bool, v: &[Violation]) -> impl Iterator<Item = ViolationRow> + '_ {
+fn rows(
+    leg: usize,
+    t: f64,
+    between: bool,
+    v: &[Violation],
+) -> impl Iterator<Item = ViolationRow> + '_ {
     v.iter().map(move |v| ViolationRow {
         leg,
         t,
@@ -71,7 +86,11 @@ fn rows(leg: usize, t: f64, between: bool, v: &[Violation]) -> impl Iterator<Ite
 
 /// Check every leg of `plan` in `facility` at `rate` Hz. Deterministic for any thread count
 /// (work is split by sample interval, results collected in order).
-pub(crate) fn verify_plan(plan: &Plan, facility: &Facility, rate: f64) -> anyhow::Result<VerifyReport> {
+pub(crate) fn verify_plan(
+    plan: &Plan,
+    facility: &Facility,
+    rate: f64,
+) -> anyhow::Result<VerifyReport> {
     let dt = 1.0 / rate;
     let mut report = VerifyReport::default();
     for leg in &plan.legs {
@@ -87,7 +106,12 @@ pub(crate) fn verify_plan(plan: &Plan, facility: &Facility, rate: f64) -> anyhow
                 let mut out = Vec::new();
                 let mut found = Vec::new();
                 let a = &s[k];
-                c.check(&robots, [&a.q[0], &a.q[1]], [&a.qdot[0], &a.qdot[1]], &mut out)?;
+                c.check(
+                    &robots,
+                    [&a.q[0], &a.q[1]],
+                    [&a.qdot[0], &a.qdot[1]],
+                    &mut out,
+                )?;
                 found.extend(rows(id, a.t(), false, &out));
                 let mut n = 1;
                 if let Some(b) = s.get(k + 1) {
@@ -96,8 +120,10 @@ pub(crate) fn verify_plan(plan: &Plan, facility: &Facility, rate: f64) -> anyhow
                     let mut j = 1;
                     while t0 + j as f64 * dt < t1 - 1e-9 {
                         let frac = j as f64 * dt / span;
-                        let (q1, qd1) = hermite(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, frac);
-                        let (q2, qd2) = hermite(&a.q[1], &a.qdot[1], &b.q[1], &b.qdot[1], span, frac);
+                        let (q1, qd1) =
+                            hermite(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, frac);
+                        let (q2, qd2) =
+                            hermite(&a.q[1], &a.qdot[1], &b.q[1], &b.qdot[1], span, frac);
                         c.check(&robots, [&q1, &q2], [&qd1, &qd2], &mut out)?;
                         found.extend(rows(id, t0 + j as f64 * dt, true, &out));
                         j += 1;
@@ -131,7 +157,10 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
     };
     let facility = match &args.facility {
         Some(p) => load_facility(Some(p), &mut Vec::new())?,
-        None => Facility::from_toml_str(&plan.facility_toml, &format!("{} (facility metadata)", args.plan.display()))?,
+        None => Facility::from_toml_str(
+            &plan.facility_toml,
+            &format!("{} (facility metadata)", args.plan.display()),
+        )?,
     };
     let report = verify_plan(&plan, &facility, args.controller_rate)?;
     if !args.quiet {
@@ -143,7 +172,11 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
                     "leg {:>3}  t = {:>10.3} s{}  {:<32} value = {:.6}",
                     v.leg,
                     v.t,
-                    if v.between_samples { " (between samples)" } else { "" },
+                    if v.between_samples {
+                        " (between samples)"
+                    } else {
+                        ""
+                    },
                     v.constraint,
                     v.value
                 );

@@ -118,7 +118,12 @@ pub(super) fn transform(ns: u64, parent: &str, child: &str, t: &Isometry3<f64>) 
 }
 
 /// A cylinder from `a` to `b` (Foxglove cylinders run along their local z).
-pub(super) fn cylinder_between(a: &Point3<f64>, b: &Point3<f64>, diameter: f64, c: [f32; 4]) -> Value {
+pub(super) fn cylinder_between(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    diameter: f64,
+    c: [f32; 4],
+) -> Value {
     let d = b - a;
     let len = d.norm();
     let rot = if len > 1e-12 {

@@ -10,7 +10,8 @@ pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
 /// Schema name of the joint trajectories.
 pub const JOINT_TRAJECTORY: &str = "trajectory_msgs/msg/JointTrajectory";
 
-const SEP: &str = "================================================================================\n";
+const SEP: &str =
+    "================================================================================\n";
 
 const TIME: &str = "\
 # Seconds and nanoseconds since the time origin.

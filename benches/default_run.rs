@@ -1,0 +1,30 @@
+//! The whole default run, as a user runs it: `raffaello-map --quiet --out DIR/plan.mcap`
+//! (embedded mission and facility, all legs solved, validated, encoded, verified at 250 Hz
+//! and written). Target: ≤ 2 s wall on the 2-core reference machine.
+//!
+//! Run: `cargo bench --bench default_run -- --warm-up-time 1 --measurement-time 20`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::process::Command;
+use std::time::Duration;
+
+fn default_run(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("plan.mcap");
+    let mut g = c.benchmark_group("cli");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.bench_function("map/default/embedded-itokawa", |b| {
+        b.iter(|| {
+            let status = Command::new(env!("CARGO_BIN_EXE_raffaello-map"))
+                .args(["--quiet", "--out"])
+                .arg(&out)
+                .status()
+                .expect("run raffaello-map");
+            assert!(status.success());
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, default_run);
+criterion_main!(benches);

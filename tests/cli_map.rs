@@ -1,0 +1,239 @@
+//! `raffaello-map` / `map`, `verify`, `inspect`, `facility`, `export-mission`, `report`: the
+//! default run, a run on exported OEM/AEM, verify on good and corrupted plans, bad inputs.
+
+use crate::util::{run, run_in};
+use mapper::facility::Facility;
+use mapper::plan;
+use std::sync::OnceLock;
+
+/// The default run, done once and shared: (dir, plan bytes, stdout).
+fn default_run() -> &'static (tempfile::TempDir, Vec<u8>, String) {
+    static RUN: OnceLock<(tempfile::TempDir, Vec<u8>, String)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let r = run_in(dir.path(), &["--threads", "2"], "");
+        assert_eq!(r.code, 0, "default run failed:\n{}\n{}", r.stdout, r.stderr);
+        let bytes = std::fs::read(dir.path().join("raffaello-plan.mcap")).unwrap();
+        (dir, bytes, r.stdout)
+    })
+}
+
+#[test]
+fn default_run_writes_a_plan_that_verifies() {
+    let (dir, bytes, stdout) = default_run();
+    assert!(stdout.contains("total:"), "{stdout}");
+    let p = plan::read(bytes).unwrap();
+    assert!(!p.legs.is_empty());
+    assert!(p.legs.iter().all(|l| l.record.status == "converged"));
+    assert!(p.run.contains_key("input.embedded.sha256"));
+    // No temp file left.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["raffaello-plan.mcap".to_string()], "{names:?}");
+    let v = run_in(dir.path(), &["verify", "raffaello-plan.mcap"], "");
+    assert_eq!(v.code, 0, "{}\n{}", v.stdout, v.stderr);
+    assert!(v.stdout.contains("0 violations"));
+    let i = run_in(dir.path(), &["inspect", "raffaello-plan.mcap"], "");
+    assert_eq!(i.code, 0, "{}", i.stderr);
+    assert!(i.stdout.contains("/gp12_1/joint_states"));
+    assert!(i.stdout.contains("converged"));
+}
+
+#[test]
+fn plan_is_byte_identical_for_any_thread_count() {
+    let (_, bytes, _) = default_run();
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_in(
+        dir.path(),
+        &["map", "--threads", "1", "--quiet", "--out", "one.mcap"],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.is_empty(), "--quiet printed: {}", r.stdout);
+    let one = std::fs::read(dir.path().join("one.mcap")).unwrap();
+    assert!(one == *bytes, "plans differ between --threads 1 and 2");
+}
+
+#[test]
+fn json_summary_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_in(
+        dir.path(),
+        &["map", "--json", "--out", "p.mcap", "--report", "rep"],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(v["ok"], true);
+    assert!(v["legs"].as_array().unwrap().len() >= 1);
+    for f in [
+        "index.html",
+        "joints_gp12_1.svg",
+        "reach.svg",
+        "top_view.svg",
+        "validation.svg",
+    ] {
+        let text = std::fs::read_to_string(dir.path().join("rep").join(f)).unwrap();
+        assert!(text.len() > 200, "{f}");
+    }
+}
+
+#[test]
+fn exported_oem_aem_map_like_the_embedded_mission() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_in(dir.path(), &["export-mission", "--out", "m"], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let r = run_in(
+        dir.path(),
+        &[
+            "map",
+            "--oem",
+            "m/itokawa-sc.oem",
+            "--aem",
+            "m/itokawa-att.aem",
+            "--sun-oem",
+            "m/itokawa-sun.oem",
+            "--out",
+            "oem.mcap",
+            "--quiet",
+        ],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    let p = plan::read_file(&dir.path().join("oem.mcap")).unwrap();
+    assert!(p.run["input.oem.sha256"].len() == 64);
+    let (_, bytes, _) = default_run();
+    let d = plan::read(bytes).unwrap();
+    assert_eq!(p.legs.len(), d.legs.len());
+}
+
+#[test]
+fn verify_fails_on_a_plan_beyond_the_limits_and_on_a_damaged_file() {
+    let (_, bytes, _) = default_run();
+    let dir = tempfile::tempdir().unwrap();
+    // Semantic corruption: re-encode the plan with one joint angle pushed past its limit.
+    let p = plan::read(bytes).unwrap();
+    let f = Facility::from_toml_str(&p.facility_toml, "plan").unwrap();
+    let mut legs = Vec::new();
+    for (i, l) in p.legs.iter().enumerate() {
+        let h = l.record.hemisphere;
+        let robots = [f.robot(0, h), f.robot(1, h)];
+        let t0 = l.samples[0].t();
+        let samples = l
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let mut q = s.q;
+                if i == 0 && k == l.samples.len() / 2 {
+                    q[1][0] = robots[1].limits.upper[0] + 0.2;
+                }
+                let fk = |r: usize| gp12_kin::fk(&robots[r], &q[r]).unwrap();
+                plan::PlanSample {
+                    t: s.t() - t0,
+                    q,
+                    qdot: s.qdot,
+                    t_g_ee: [fk(0).t_g_ee, fk(1).t_g_ee],
+                    points: [fk(0).points, fk(1).points],
+                }
+            })
+            .collect();
+        let r = &l.record;
+        legs.push(plan::PlanLeg {
+            id: r.id,
+            label: r.label.clone(),
+            parent: r.parent,
+            depth: r.depth,
+            hemisphere: h,
+            mission_range: (r.mission_range[0], r.mission_range[1]),
+            x: r.x,
+            cost: r.cost,
+            max_constraint: r.max_constraint,
+            status: r.status.clone(),
+            iterations: r.iterations,
+            evaluations: r.evaluations,
+            solve_time_s: None,
+            validation: Default::default(),
+            samples,
+        });
+    }
+    let input = plan::PlanInput {
+        tool: "test".into(),
+        inputs: vec![],
+        scaling: mapper::leg::Scaling {
+            delta_l: 1.0,
+            delta_t: 1.0,
+        },
+        leg_gap: 10.0,
+        facility_toml: p.facility_toml.clone(),
+        run: Default::default(),
+        scene: [
+            plan::Scene::from_facility(&f, mapper::leg::Hemisphere::North),
+            plan::Scene::from_facility(&f, mapper::leg::Hemisphere::South),
+        ],
+        legs,
+    };
+    let (bad, _) = plan::encode(&input).unwrap();
+    std::fs::write(dir.path().join("bad.mcap"), &bad).unwrap();
+    let v = run_in(dir.path(), &["verify", "bad.mcap"], "");
+    assert_eq!(v.code, 1, "{}\n{}", v.stdout, v.stderr);
+    assert!(v.stdout.contains("joint upper GP12_2"), "{}", v.stdout);
+    assert!(v.stdout.contains("between samples"), "{}", v.stdout);
+    // Byte corruption.
+    let mut damaged = bytes.clone();
+    let mid = damaged.len() / 2;
+    damaged[mid] ^= 0xff;
+    std::fs::write(dir.path().join("damaged.mcap"), &damaged).unwrap();
+    let v = run_in(dir.path(), &["verify", "damaged.mcap"], "");
+    assert_eq!(v.code, 1, "{}\n{}", v.stdout, v.stderr);
+    assert!(v.stderr.contains("damaged"), "{}", v.stderr);
+}
+
+#[test]
+fn facility_prints_loadable_toml() {
+    let r = run(&["facility"], "");
+    assert_eq!(r.code, 0);
+    let f = Facility::from_toml_str(&r.stdout, "stdout").unwrap();
+    assert_eq!(f, Facility::raffaello());
+}
+
+#[test]
+fn bad_inputs_exit_2_with_a_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("bad.toml"), "this is = not [valid toml\n").unwrap();
+    std::fs::write(d.join("empty.csv"), "").unwrap();
+    std::fs::write(d.join("x.oem"), "CCSDS_OEM_VERS = 2.0\nGARBAGE\n").unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (&["map", "--csv", "missing.csv"], "missing.csv"),
+        (&["map", "--csv", "empty.csv"], "empty.csv"),
+        (&["map", "--facility", "bad.toml"], "bad.toml"),
+        (
+            &[
+                "map",
+                "--oem",
+                "x.oem",
+                "--aem",
+                "x.oem",
+                "--sun-oem",
+                "x.oem",
+            ],
+            "x.oem",
+        ),
+        (&["map", "--length-scale", "abc"], "length-scale"),
+        (&["map", "--oem", "x.oem"], "--aem"),
+        (&["verify", "nothing.mcap"], "nothing.mcap"),
+    ];
+    for (args, needle) in cases {
+        let r = run_in(d, args, "");
+        assert_eq!(r.code, 2, "{args:?}: {}\n{}", r.stdout, r.stderr);
+        assert!(
+            r.stderr.contains(needle),
+            "{args:?}: stderr lacks {needle}: {}",
+            r.stderr
+        );
+    }
+    assert!(!d.join("raffaello-plan.mcap").exists());
+}
