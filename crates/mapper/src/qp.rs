@@ -258,7 +258,9 @@ impl ElasticQp<'_> {
         let m = self.rows.len();
         if self.values.len() != m
             || !(self.penalty > 0.0 && self.penalty.is_finite())
-            || (0..3).any(|i| !(self.lower[i] <= self.upper[i]))
+            || (0..3).any(|i| {
+                self.lower[i].is_nan() || self.upper[i].is_nan() || self.lower[i] > self.upper[i]
+            })
         {
             return QpOutcome::Failed(QpFailure::BadData);
         }

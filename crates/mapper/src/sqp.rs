@@ -43,6 +43,9 @@
 //! - `Stalled`: the trust region collapsed at a feasible point without meeting the KKT test,
 //!   or the QP solver failed.
 
+// 3-vectors and 3 × 3 matrices read clearer with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;

@@ -41,7 +41,7 @@ fn rows_are_continuous_and_fd_consistent() {
         let mut total = 0usize;
         for _ in 0..6 {
             let x = [
-                rng.gen_range(0.0..6.28),
+                rng.gen_range(0.0..std::f64::consts::TAU),
                 rng.gen_range(-0.003..0.003),
                 rng.gen_range(0.3..0.9),
             ];

@@ -7,13 +7,14 @@ use mapper::sqp::{
 };
 
 type Cost = fn(&[f64; 3], &mut [f64]) -> f64;
+type Grad = fn(&[f64; 3], &mut [f64; 3], &mut [[f64; 3]]);
 
 /// A problem given by closures (with an optional analytic gradient).
 struct Fun {
     m: usize,
     bounds: Bounds,
     f: Cost,
-    grad: Option<fn(&[f64; 3], &mut [f64; 3], &mut [[f64; 3]])>,
+    grad: Option<Grad>,
 }
 
 impl Problem for Fun {
@@ -93,7 +94,7 @@ fn hs35_grad(x: &[f64; 3], g: &mut [f64; 3], j: &mut [[f64; 3]]) {
 #[test]
 fn hock_schittkowski_35_active_linear_constraint() {
     // HS35: x* = (4/3, 7/9, 4/9), f* = 1/9, constraint active.
-    for grad in [None, Some(hs35_grad as fn(&_, &mut _, &mut _))] {
+    for grad in [None, Some(hs35_grad as Grad)] {
         for fd in [FiniteDifference::Forward, FiniteDifference::Central] {
             let mut p = Fun {
                 m: 1,
