@@ -1,4 +1,6 @@
-//! The whole embedded mission (all legs, downsampled, slicer on) on 1 and 2 threads.
+//! The embedded mission (all legs, downsampled, slicer on) on 1 and 2 threads: one timed
+//! run of the whole mission each (printed; a criterion loop of it takes minutes), and
+//! criterion medians on the first four legs.
 //!
 //! Run: `cargo bench -p raffaello-mapper --bench legs -- --warm-up-time 1 --measurement-time 3`.
 
@@ -20,7 +22,22 @@ fn benches(c: &mut Criterion) {
         threads: Some(1),
         ..SolveSettings::default()
     };
+    let s2 = SolveSettings {
+        threads: Some(2),
+        ..SolveSettings::default()
+    };
+    let t = std::time::Instant::now();
     let out = solve(&f, &legs, &s1, None);
+    let t1 = t.elapsed();
+    let t = std::time::Instant::now();
+    let out2 = solve(&f, &legs, &s2, None);
+    let t2 = t.elapsed();
+    let same = out.len() == out2.len()
+        && out
+            .iter()
+            .zip(&out2)
+            .all(|(a, b)| a.x.map(f64::to_bits) == b.x.map(f64::to_bits));
+    eprintln!("whole mission: 1 thread {t1:?}, 2 threads {t2:?}, identical x: {same}");
     let conv = out
         .iter()
         .filter(|o| o.status == LegStatus::Converged)
@@ -45,13 +62,14 @@ fn benches(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("legs");
     g.sample_size(10);
+    let first: Vec<_> = legs.iter().take(3).cloned().collect();
     for threads in [1usize, 2] {
         let s = SolveSettings {
             threads: Some(threads),
             ..SolveSettings::default()
         };
-        g.bench_function(format!("mission_{threads}_threads"), |b| {
-            b.iter(|| black_box(solve(&f, &legs, &s, None)))
+        g.bench_function(format!("first_3_legs_{threads}_threads"), |b| {
+            b.iter(|| black_box(solve(&f, &first, &s, None)))
         });
     }
     g.finish();
