@@ -67,7 +67,7 @@ fn json_summary_and_report() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["ok"], true);
-    assert!(v["legs"].as_array().unwrap().len() >= 1);
+    assert!(!v["legs"].as_array().unwrap().is_empty());
     for f in [
         "index.html",
         "joints_gp12_1.svg",

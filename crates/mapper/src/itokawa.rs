@@ -25,7 +25,7 @@
 //!   at ≈ 0.14 m/s (52–72 h). Arcs 2–6 are targeted (Newton shooting on the propagated arc) to
 //!   waypoints on the other side of the equatorial plane, so every arc crosses it once, well inside
 //!   the arc: 6 crossings (≈ 8.7, 19.3, 31.3, 46.8, 56.6, 66.8 h) and 12 legs of 184–352 samples
-//!   after slicing with the default settings. The spacecraft stays between 2.1 km and 4.8 km from
+//!   after slicing with the default settings. The spacecraft stays between 1.5 km and 6 km from
 //!   the centre — inside the 1.5–6 km band we keep (the facility hosts 0.5–2.0 m camera–target
 //!   distances at the default δ_L = 1/3000; the issue allows 1–7 km) — which a test checks.
 //!
@@ -65,12 +65,16 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 
 /// Waypoints in {E} as (radius m, longitude deg, latitude deg), reached at the end of each
 /// targeted arc (the next manoeuvre time, or the end of the mission).
+///
+/// The Sun lies near {E} longitude 127° over the mission; the waypoints keep the spacecraft on
+/// the morning side, between longitudes 0° and 60°, so the phase angle stays between about 60°
+/// and 130°: the band the facility's lamp (beam at right angles to the robot line) can host.
 const WAYPOINTS: [(f64, f64, f64); 5] = [
-    (4200.0, 100.0, 10.0),
-    (3000.0, 160.0, -18.0),
-    (2700.0, 170.0, 12.0),
-    (4800.0, 245.0, -8.0),
-    (3500.0, 320.0, 12.0),
+    (4200.0, 45.0, 10.0),
+    (3000.0, 60.0, -18.0),
+    (2700.0, 45.0, 12.0),
+    (4500.0, 15.0, -8.0),
+    (3500.0, 50.0, 12.0),
 ];
 
 /// The embedded mission (built on first call, then cached).
@@ -181,26 +185,32 @@ fn propagate(
     (r, v)
 }
 
-/// Velocity at `r0` that reaches `target` after `duration` (Newton shooting, straight-line
-/// first guess, finite-difference Jacobian).
+/// Velocity at `r0` that reaches `target` after `duration` (shooting from a straight-line
+/// first guess, finite-difference Jacobian, to 1 µm).
 fn shoot(r0: Vector3<f64>, target: Vector3<f64>, duration: f64) -> Vector3<f64> {
     let mut v = (target - r0) / duration;
-    for _ in 0..8 {
+    // Chord (simplified Newton) iteration: the finite-difference Jacobian of the first iterate is
+    // reused, which converges fast in this weak field and halves the propagations.
+    let mut inv: Option<Matrix3<f64>> = None;
+    for _ in 0..12 {
         let (r, _) = propagate(r0, v, duration, |_, _, _| {});
         let res = r - target;
         if res.norm() < 1e-6 {
             break;
         }
-        let dv = 1e-6;
-        let mut jac = Matrix3::zeros();
-        for j in 0..3 {
-            let mut vp = v;
-            vp[j] += dv;
-            let (rp, _) = propagate(r0, vp, duration, |_, _, _| {});
-            jac.set_column(j, &((rp - r) / dv));
+        if inv.is_none() {
+            let dv = 1e-6;
+            let mut jac = Matrix3::zeros();
+            for j in 0..3 {
+                let mut vp = v;
+                vp[j] += dv;
+                let (rp, _) = propagate(r0, vp, duration, |_, _, _| {});
+                jac.set_column(j, &((rp - r) / dv));
+            }
+            inv = jac.try_inverse();
         }
-        match jac.try_inverse() {
-            Some(inv) => v -= inv * res,
+        match inv {
+            Some(m) => v -= m * res,
             None => break,
         }
     }

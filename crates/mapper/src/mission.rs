@@ -87,7 +87,10 @@ impl Mission {
     /// [`Mission::from_ccsds`] on already parsed messages.
     pub fn from_ccsds_parts(spacecraft: &Oem, target: &Aem, sun: &Oem) -> Result<Mission> {
         let sc_file = spacecraft.source.as_path();
-        let first_meta = &spacecraft.segments[0].metadata;
+        let Some(first_seg) = spacecraft.segments.iter().find(|s| !s.states.is_empty()) else {
+            return Err(InputError::new(sc_file, 0, "", InputErrorKind::Empty));
+        };
+        let first_meta = &first_seg.metadata;
         let frame = first_meta.ref_frame.to_ascii_uppercase();
         let centre = first_meta.center_name.to_ascii_uppercase();
         let incons = |file: &Path, line: usize, field: &'static str, msg: String| {
@@ -203,7 +206,9 @@ impl Mission {
                 recs.push(s);
             }
         }
-        let e0 = recs[0].epoch;
+        let Some(e0) = recs.first().map(|r| r.epoch) else {
+            return Err(InputError::new(sc_file, 0, "", InputErrorKind::Empty));
+        };
         let scale0 = first_meta.time_scale.unwrap_or(hifitime::TimeScale::TAI);
         let mut samples = Vec::with_capacity(recs.len());
         for s in recs {

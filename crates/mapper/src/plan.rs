@@ -9,7 +9,7 @@
 //! | `/gp12_1/joint_states`, `/gp12_2/joint_states` | `sensor_msgs/msg/JointState` (cdr) | one per plan sample |
 //! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | one per leg, at the leg's start |
 //! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample: `world`→`gp12_N/base`, `world`→`gp12_N/ee` |
-//! | `/facility` | `foxglove.SceneUpdate` (json) | one per sample: room, lamp, beam, robot link capsules, camera, mock-up |
+//! | `/facility` | `foxglove.SceneUpdate` (json) | one per sample: link capsules, camera and mock-up (frame-locked to the EE frames); the first of each leg also the room, lamp and beam (entity `facility`, kept until replaced) |
 //! | `/raffaello/leg` | `raffaello.Leg` (json) | one per leg, at its start: [`LegRecord`] |
 //! | `/raffaello/validation` | `raffaello.Validation` (json) | one per leg, at its end: [`ValidationRecord`] |
 //!
@@ -758,7 +758,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
             Hemisphere::North => 0,
             Hemisphere::South => 1,
         }];
-        for s in &leg.samples {
+        for (k, s) in leg.samples.iter().enumerate() {
             let ns = stamp_of(s);
             for r in 0..2 {
                 let msg = JointState {
@@ -793,7 +793,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
                 5,
                 ch_sc,
                 ns,
-                &json_bytes(&scene_update(scene, s, ns))?,
+                &json_bytes(&scene_update(scene, s, ns, k == 0))?,
             )?;
         }
         let end_ns = stamp_of(&leg.samples[n - 1]);
@@ -863,12 +863,16 @@ fn shape_into(entity: &mut Value, s: &Shape) {
     }
 }
 
-fn scene_update(scene: &Scene, s: &PlanSample, ns: u64) -> Value {
-    let mut fixed = foxglove::entity(ns, WORLD_FRAME, "facility", false);
-    for shape in &scene.fixed {
-        shape_into(&mut fixed, shape);
+#[allow(clippy::needless_range_loop)] // r indexes several parallel arrays
+fn scene_update(scene: &Scene, s: &PlanSample, ns: u64, with_fixed: bool) -> Value {
+    let mut entities = Vec::with_capacity(5);
+    if with_fixed {
+        let mut fixed = foxglove::entity(ns, WORLD_FRAME, "facility", false);
+        for shape in &scene.fixed {
+            shape_into(&mut fixed, shape);
+        }
+        entities.push(fixed);
     }
-    let mut entities = vec![fixed];
     for r in 0..2 {
         let mut links = foxglove::entity(ns, WORLD_FRAME, &format!("gp12_{}/links", r + 1), false);
         let pts = &s.points[r];
@@ -1127,6 +1131,7 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
             )));
         }
         let mut samples = Vec::with_capacity(b - a + 1);
+        #[allow(clippy::needless_range_loop)] // k indexes both robots' states
         for k in a..=b {
             let (n1, q1, qd1) = states[0][k];
             let (n2, q2, qd2) = states[1][k];

@@ -230,3 +230,17 @@ fn sun_oem_interpolates_between_samples() {
         assert!((a.sun_n.into_inner() - b.sun_n.into_inner()).norm() < 1e-10);
     }
 }
+
+/// The scenario is designed for the facility: the lamp beam is at right angles to the line
+/// between the robots, so phase angles far from 90° cannot be hosted. Keep them in a band.
+#[test]
+fn phase_angle_stays_in_the_facility_band() {
+    let m = itokawa::mission();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &m.samples {
+        let phase = s.r_n.normalize().dot(&s.sun_n).clamp(-1.0, 1.0).acos().to_degrees();
+        lo = lo.min(phase);
+        hi = hi.max(phase);
+    }
+    assert!(lo > 45.0 && hi < 135.0, "phase angle spans {lo:.1}°..{hi:.1}°");
+}

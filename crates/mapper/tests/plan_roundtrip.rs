@@ -2,6 +2,7 @@
 //! CDR message decoded with our own decoder and compared with what went in; byte-identical
 //! re-encoding; the official Python readers when installed.
 
+#![allow(clippy::needless_range_loop)] // r indexes several per-robot arrays at once
 use std::collections::BTreeMap;
 use std::process::Command;
 

@@ -175,7 +175,7 @@ pub(crate) fn solve(
             status: status_str(&o.status),
             iterations: o.iterations,
             evaluations: o.evaluations,
-            solve_time_s: record_timings.then(|| o.solve_time.as_secs_f64()),
+            solve_time_s: record_timings.then_some(o.solve_time.as_secs_f64()),
             validation,
             samples,
         });
@@ -298,9 +298,17 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     let run = solve(config, args.record_timings, args.leg_gap, show)?;
     tracing::info!("solved in {:.2} s", started.elapsed().as_secs_f64());
     let (bytes, summary) = plan::encode(&run.input)?;
-    tracing::info!("encoded {} bytes at {:.2} s", bytes.len(), started.elapsed().as_secs_f64());
+    tracing::info!(
+        "encoded {} bytes at {:.2} s",
+        bytes.len(),
+        started.elapsed().as_secs_f64()
+    );
     let report = verify_bytes(&bytes, &run.config.facility, args.controller_rate)?;
-    tracing::info!("verified {} states at {:.2} s", report.states, started.elapsed().as_secs_f64());
+    tracing::info!(
+        "verified {} states at {:.2} s",
+        report.states,
+        started.elapsed().as_secs_f64()
+    );
     let rows = rows(&run);
     let bad_legs: Vec<String> = run
         .outcomes

@@ -197,6 +197,7 @@ struct Derived {
     ee_xy: [Vec<(f64, f64)>; 2],
 }
 
+#[allow(clippy::needless_range_loop)] // r indexes several per-robot arrays
 fn derive(p: &Plan, f: &Facility) -> Derived {
     let mut d = Derived {
         t: Vec::new(),
