@@ -6,13 +6,30 @@ use mapper::facility::Facility;
 use mapper::plan;
 use std::sync::OnceLock;
 
+/// A map run succeeded: exit 0, or exit 1 because some leg pieces stayed infeasible and were
+/// skipped — then the plan of the converged pieces must still have been written, and the
+/// message must name the skipped pieces (the embedded mission currently has such pieces; see
+/// the README's "Known limits").
+fn assert_mapped(r: &crate::util::Run) {
+    match r.code {
+        0 => {}
+        1 => assert!(
+            r.stderr.contains("leg pieces skipped") && r.stderr.contains("plan written to"),
+            "exit 1 without a written plan:\n{}\n{}",
+            r.stdout,
+            r.stderr
+        ),
+        c => panic!("map exited {c}:\n{}\n{}", r.stdout, r.stderr),
+    }
+}
+
 /// The default run, done once and shared: (dir, plan bytes, stdout).
 fn default_run() -> &'static (tempfile::TempDir, Vec<u8>, String) {
     static RUN: OnceLock<(tempfile::TempDir, Vec<u8>, String)> = OnceLock::new();
     RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let r = run_in(dir.path(), &["--threads", "2"], "");
-        assert_eq!(r.code, 0, "default run failed:\n{}\n{}", r.stdout, r.stderr);
+        assert_mapped(&r);
         let bytes = std::fs::read(dir.path().join("raffaello-plan.mcap")).unwrap();
         (dir, bytes, r.stdout)
     })
@@ -50,7 +67,7 @@ fn plan_is_byte_identical_for_any_thread_count() {
         &["map", "--threads", "1", "--quiet", "--out", "one.mcap"],
         "",
     );
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_mapped(&r);
     assert!(r.stdout.is_empty(), "--quiet printed: {}", r.stdout);
     let one = std::fs::read(dir.path().join("one.mcap")).unwrap();
     assert!(one == *bytes, "plans differ between --threads 1 and 2");
@@ -64,9 +81,13 @@ fn json_summary_and_report() {
         &["map", "--json", "--out", "p.mcap", "--report", "rep"],
         "",
     );
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_mapped(&r);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
-    assert_eq!(v["ok"], true);
+    assert_eq!(v["violations"], 0);
+    assert_eq!(v["plan"], "p.mcap");
+    let skipped = v["skipped"].as_array().unwrap();
+    assert_eq!(v["ok"], skipped.is_empty());
+    assert_eq!(r.code, if skipped.is_empty() { 0 } else { 1 });
     assert!(!v["legs"].as_array().unwrap().is_empty());
     for f in [
         "index.html",
@@ -101,7 +122,7 @@ fn exported_oem_aem_map_like_the_embedded_mission() {
         ],
         "",
     );
-    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    assert_mapped(&r);
     let p = plan::read_file(&dir.path().join("oem.mcap")).unwrap();
     assert!(p.run["input.oem.sha256"].len() == 64);
     let (_, bytes, _) = default_run();

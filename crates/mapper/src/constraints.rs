@@ -41,7 +41,7 @@
 
 use std::fmt;
 
-use gp12_kin::{fk, ik, Gp12, IkRequest, Joints};
+use gp12_kin::{fk, Gp12, Joints};
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -645,19 +645,40 @@ impl Constraints {
         qdot: [&Joints; 2],
         out: &mut Vec<Violation>,
     ) -> Result<(), ConstraintError> {
+        self.check_with(robots, q, qdot, out, Backend::Parry)
+    }
+
+    /// [`Constraints::check`] with the closed-form capsule distances instead of parry's
+    /// (the two agree to 2e-5 m, tested in `constraints_geometry`): the verifier uses it for
+    /// the many states interpolated between plan samples at the controller rate.
+    ///
+    /// # Errors
+    /// Kinematic errors (non-finite input).
+    pub fn check_between(
+        &self,
+        robots: &[Gp12; 2],
+        q: [&Joints; 2],
+        qdot: [&Joints; 2],
+        out: &mut Vec<Violation>,
+    ) -> Result<(), ConstraintError> {
+        self.check_with(robots, q, qdot, out, Backend::Analytic)
+    }
+
+    fn check_with(
+        &self,
+        robots: &[Gp12; 2],
+        q: [&Joints; 2],
+        qdot: [&Joints; 2],
+        out: &mut Vec<Violation>,
+        backend: Backend,
+    ) -> Result<(), ConstraintError> {
         out.clear();
         let mut pts = [[Point3::origin(); 7]; 2];
         let mut reach = [0.0; 2];
         for i in 0..2 {
             let f = fk(&robots[i], q[i]).map_err(ConstraintError::Kinematics)?;
             pts[i] = f.points;
-            let sol = ik(
-                &robots[i],
-                &f.t_g_ee,
-                &IkRequest::Nearest { previous: *q[i] },
-            )
-            .map_err(ConstraintError::Kinematics)?;
-            reach[i] = sol.reach_margin;
+            reach[i] = wrist_reach_margin(&f.points);
         }
         let st = [
             RobotState {
@@ -674,7 +695,7 @@ impl Constraints {
             },
         ];
         let mut vals = vec![0.0; self.rows];
-        self.values(st, &mut vals, Backend::Parry)?;
+        self.values(st, &mut vals, backend)?;
         for (row, &v) in vals.iter().enumerate() {
             if v > 0.0 || v.is_nan() {
                 if let Some((family, index)) = family_of(self.model, row) {
@@ -701,4 +722,17 @@ impl Constraints {
     ) -> Result<(), ConstraintError> {
         self.values(robots, out, Backend::Parry)
     }
+}
+
+/// Reach margin of a physical robot state, from its joint points: `max(d − d_max, d_min − d)`
+/// with d the J2–wrist-centre distance (the wrist centre is the J5 origin, where the axes of
+/// R, B and T meet) and the shell of [`gp12_kin::ik`]'s definition, so it equals the margin IK
+/// reports for the pose this state reaches, without solving IK again.
+fn wrist_reach_margin(points: &[Point3<f64>; 7]) -> f64 {
+    let l = gp12_kin::LINKS;
+    let l3 = nalgebra::Vector3::from(l[2]).norm();
+    let l45 = (nalgebra::Vector3::from(l[3]) + nalgebra::Vector3::from(l[4])).norm();
+    let (d_max, d_min) = (l3 + l45, (l3 - l45).abs());
+    let d = (points[4] - points[1]).norm();
+    (d - d_max).max(d_min - d)
 }

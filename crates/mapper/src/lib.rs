@@ -5,23 +5,23 @@
 //! optimiser → [`validation`] → plan export.
 #![deny(missing_docs)]
 
-pub mod mission;
-pub mod input_error;
-pub mod ccsds;
-pub mod csv_mission;
-pub mod itokawa;
-pub mod export;
-pub mod preprocess;
-pub mod leg;
-pub mod eval;
 pub mod camera;
-pub mod facility;
-pub mod core;
-pub mod validation;
-pub mod qp;
-pub mod sqp;
+pub mod ccsds;
 pub mod collision;
 pub mod constraints;
+pub mod core;
 pub mod cost;
+pub mod csv_mission;
+pub mod eval;
+pub mod export;
+pub mod facility;
+pub mod input_error;
+pub mod itokawa;
+pub mod leg;
 pub mod legs;
+pub mod mission;
 pub mod plan;
+pub mod preprocess;
+pub mod qp;
+pub mod sqp;
+pub mod validation;

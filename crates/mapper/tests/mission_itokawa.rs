@@ -238,9 +238,18 @@ fn phase_angle_stays_in_the_facility_band() {
     let m = itokawa::mission();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &m.samples {
-        let phase = s.r_n.normalize().dot(&s.sun_n).clamp(-1.0, 1.0).acos().to_degrees();
+        let phase = s
+            .r_n
+            .normalize()
+            .dot(&s.sun_n)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
         lo = lo.min(phase);
         hi = hi.max(phase);
     }
-    assert!(lo > 45.0 && hi < 135.0, "phase angle spans {lo:.1}°..{hi:.1}°");
+    assert!(
+        lo > 45.0 && hi < 135.0,
+        "phase angle spans {lo:.1}°..{hi:.1}°"
+    );
 }

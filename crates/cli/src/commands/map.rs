@@ -1,9 +1,12 @@
 //! `raffaello-map [map]`: mission → legs (pre-processing) → per-leg SQP (rayon) → validation →
 //! plan (MCAP) → verification of the encoded bytes → atomic write.
 //!
-//! A plan that fails verification (or has infeasible legs) is never written to `--out`: the
-//! command exits 1 naming the legs; with `--keep-rejected` the rejected plan is written next to
-//! it as `OUT.rejected.mcap` for inspection.
+//! Leg pieces that stay infeasible after the slicer are skipped (thesis sec. 2.3.3): they are
+//! reported (table, `--json`, the run metadata `legs.skipped`) and left out of the plan, and the
+//! command exits 1 naming them. The plan of the converged pieces is written only if every one
+//! of its samples, and the motion between them at the controller rate, verifies; a plan that
+//! fails verification is never written to `--out` (with `--keep-rejected` it is written next to
+//! it as `OUT.rejected.mcap` for inspection).
 
 use crate::cli::MapArgs;
 use crate::commands::verify;
@@ -137,9 +140,11 @@ pub(crate) fn solve(
     let f = &config.facility;
     let mut plan_legs = Vec::with_capacity(outcomes.len());
     for (id, o) in outcomes.iter().enumerate() {
-        if o.eval.samples.is_empty() {
+        if o.eval.samples.is_empty() || o.status != LegStatus::Converged {
+            // Thesis sec. 2.3.3: a piece still infeasible after the slicer is skipped. It never
+            // reaches the robots; it is reported in the table, the JSON and the run metadata.
             tracing::warn!(
-                "leg {}: no evaluation ({}), left out of the plan",
+                "leg {}: {}, left out of the plan",
                 o.label,
                 status_str(&o.status)
             );
@@ -196,6 +201,12 @@ pub(crate) fn solve(
         "solver.settings".into(),
         serde_json::to_string(&config.solve)?,
     );
+    let skipped: Vec<String> = outcomes
+        .iter()
+        .filter(|o| o.eval.samples.is_empty() || o.status != LegStatus::Converged)
+        .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
+        .collect();
+    run.insert("legs.skipped".into(), skipped.join(", "));
     let input = PlanInput {
         tool: TOOL.into(),
         inputs: config.inputs.clone(),
@@ -316,9 +327,11 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         .filter(|o| o.status != LegStatus::Converged)
         .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
         .collect();
-    let missing = run.outcomes.len() - run.input.legs.len();
-    let ok = report.violations.is_empty() && bad_legs.is_empty() && missing == 0;
-    let written = if ok {
+    // The plan holds the converged pieces only; it is written when they all verify. Skipped
+    // (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
+    let verified = report.violations.is_empty() && !run.input.legs.is_empty();
+    let ok = verified && bad_legs.is_empty();
+    let written = if verified {
         plan::write_atomically(&args.out, &bytes)?;
         Some(args.out.clone())
     } else if args.keep_rejected {
@@ -352,7 +365,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             "samples": samples,
             "verified_states": report.states,
             "violations": report.violations.len(),
-            "not_converged": bad_legs,
+            "skipped": bad_legs,
             "plan": written.as_ref().map(|p| p.display().to_string()),
             "bytes": summary.bytes,
             "ok": ok,
@@ -367,10 +380,15 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     } else {
         let mut why = Vec::new();
         if !bad_legs.is_empty() {
-            why.push(format!("legs not converged: {}", bad_legs.join(", ")));
+            why.push(format!(
+                "{} of {} leg pieces skipped (not converged, left out of the plan): {}",
+                bad_legs.len(),
+                run.outcomes.len(),
+                bad_legs.join(", ")
+            ));
         }
-        if missing > 0 {
-            why.push(format!("{missing} legs could not be evaluated"));
+        if run.input.legs.is_empty() {
+            why.push("no leg converged".into());
         }
         if let Some(v) = report.violations.first() {
             why.push(format!(
@@ -382,10 +400,10 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
                 v.value
             ));
         }
-        Ok(Outcome::Failure(format!(
-            "plan rejected, {} not written: {}",
-            args.out.display(),
-            why.join("; ")
-        )))
+        let head = match &written {
+            Some(p) => format!("plan written to {} without the skipped pieces", p.display()),
+            None => format!("plan rejected, {} not written", args.out.display()),
+        };
+        Ok(Outcome::Failure(format!("{head}: {}", why.join("; "))))
     }
 }

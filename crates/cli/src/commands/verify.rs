@@ -124,7 +124,7 @@ pub(crate) fn verify_plan(
                             hermite(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, frac);
                         let (q2, qd2) =
                             hermite(&a.q[1], &a.qdot[1], &b.q[1], &b.qdot[1], span, frac);
-                        c.check(&robots, [&q1, &q2], [&qd1, &qd2], &mut out)?;
+                        c.check_between(&robots, [&q1, &q2], [&qd1, &qd2], &mut out)?;
                         found.extend(rows(id, t0 + j as f64 * dt, true, &out));
                         j += 1;
                         n += 1;
