@@ -197,10 +197,13 @@ pub(crate) fn solve(
         "time_scale.mode".into(),
         format!("{:?}", config.pre.time_scale),
     );
-    run.insert(
-        "solver.settings".into(),
-        serde_json::to_string(&config.solve)?,
-    );
+    // The thread count changes nothing in the results, so it is not recorded: the plan must be
+    // byte-identical for any --threads.
+    let settings = mapper::legs::SolveSettings {
+        threads: None,
+        ..config.solve.clone()
+    };
+    run.insert("solver.settings".into(), serde_json::to_string(&settings)?);
     let skipped: Vec<String> = outcomes
         .iter()
         .filter(|o| o.eval.samples.is_empty() || o.status != LegStatus::Converged)
