@@ -241,14 +241,18 @@ mod tests {
             effort: vec![],
         };
         let b = m.encode();
-        // header 4 | sec 4 | nsec 4 | frame_id len 4 + "\0" (1) + pad 3 | name count 4 |
-        // "a\0" len 4 + 2 + pad 2 | position count 4 + pad 4 + 8 | velocity count 4 + pad 4 + 8
-        // | effort count 4
+        // Offsets from the end of the 4-byte encapsulation header (CDR aligns relative to it):
+        // sec 0..4 | nsec 4..8 | frame_id len 8..12 + "\0" 12 + pad 13..16 | name count 16..20 |
+        // "a\0" len 20..24 + 24..26 | pad 26..28, position count 28..32, f64 32..40 (already
+        // 8-aligned) | velocity count 40..44 + pad 44..48 + f64 48..56 | effort count 56..60.
         assert_eq!(&b[4..8], &3i32.to_le_bytes());
         assert_eq!(&b[8..12], &500_000_001u32.to_le_bytes());
         assert_eq!(&b[12..16], &1u32.to_le_bytes());
         assert_eq!(b[16], 0);
-        assert_eq!(b.len(), 4 + 8 + 5 + 3 + 4 + 6 + 2 + 16 + 16 + 4);
+        assert_eq!(b.len(), 4 + 60);
+        assert_eq!(&b[4 + 28..4 + 32], &1u32.to_le_bytes());
+        assert_eq!(&b[4 + 32..4 + 40], &0.25f64.to_le_bytes());
+        assert_eq!(&b[4 + 48..4 + 56], &(-1.0f64).to_le_bytes());
         assert_eq!(JointState::decode(&b).unwrap(), m);
     }
 
