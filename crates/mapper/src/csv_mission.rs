@@ -267,25 +267,20 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
         };
         if let (Some(prev), Some(&pl)) = (samples.last(), lines_of.last()) {
             let field = if has_epoch { "epoch" } else { "t" };
-            if t < prev.t {
-                return Err(err(
-                    no,
-                    field,
+            if t <= prev.t {
+                let (epoch, previous_line) = (format!("{t} s"), pl);
+                let kind = if t < prev.t {
                     InputErrorKind::NonMonotonic {
-                        epoch: format!("{t} s"),
-                        previous_line: pl,
-                    },
-                ));
-            }
-            if t == prev.t {
-                return Err(err(
-                    no,
-                    field,
+                        epoch,
+                        previous_line,
+                    }
+                } else {
                     InputErrorKind::DuplicateEpoch {
-                        epoch: format!("{t} s"),
-                        previous_line: pl,
-                    },
-                ));
+                        epoch,
+                        previous_line,
+                    }
+                };
+                return Err(err(no, field, kind));
             }
         }
         samples.push(MissionSample {

@@ -18,6 +18,7 @@
 use std::fmt::Write as _;
 
 use hifitime::{Epoch, TimeScale, Unit as TimeUnit};
+use nalgebra::Vector3;
 
 use crate::ccsds::kvn;
 use crate::mission::Mission;
@@ -77,27 +78,54 @@ fn header(out: &mut String, kind: &str, version: &str, m: &Mission) {
     out.push('\n');
 }
 
-fn oem_meta(
-    out: &mut String,
-    object: &str,
-    ts: &str,
-    start: &str,
-    stop: &str,
-    interp: Option<(&str, u32)>,
-) {
+/// A `META_START … META_STOP` block of `KEY = value` lines, in the given order.
+fn metadata(out: &mut String, entries: &[(&str, &str)]) {
     out.push_str("META_START\n");
-    let _ = writeln!(out, "OBJECT_NAME = {object}");
-    let _ = writeln!(out, "OBJECT_ID = RAFFAELLO-MAP");
-    let _ = writeln!(out, "CENTER_NAME = {CENTER_NAME}");
-    let _ = writeln!(out, "REF_FRAME = {FRAME_N}");
-    let _ = writeln!(out, "TIME_SYSTEM = {ts}");
-    let _ = writeln!(out, "START_TIME = {start}");
-    let _ = writeln!(out, "STOP_TIME = {stop}");
-    if let Some((method, degree)) = interp {
-        let _ = writeln!(out, "INTERPOLATION = {method}");
-        let _ = writeln!(out, "INTERPOLATION_DEGREE = {degree}");
+    for (key, value) in entries {
+        let _ = writeln!(out, "{key} = {value}");
     }
     out.push_str("META_STOP\n\n");
+}
+
+/// An OEM 2.0 with one segment for `object`: one line per mission sample with the position
+/// and velocity `state(k)` of sample k, km and km/s. A mission without samples gives the
+/// header alone.
+fn oem_with(
+    m: &Mission,
+    object: &str,
+    interp: (&str, u32),
+    state: impl Fn(usize) -> (Vector3<f64>, Vector3<f64>),
+) -> String {
+    let (ep, ts) = epochs(m);
+    let mut out = String::new();
+    header(&mut out, "OEM", "2.0", m);
+    if ep.is_empty() {
+        return out;
+    }
+    let (method, degree) = interp;
+    metadata(
+        &mut out,
+        &[
+            ("OBJECT_NAME", object),
+            ("OBJECT_ID", "RAFFAELLO-MAP"),
+            ("CENTER_NAME", CENTER_NAME),
+            ("REF_FRAME", FRAME_N),
+            ("TIME_SYSTEM", &ts),
+            ("START_TIME", &ep[0]),
+            ("STOP_TIME", &ep[ep.len() - 1]),
+            ("INTERPOLATION", method),
+            ("INTERPOLATION_DEGREE", &degree.to_string()),
+        ],
+    );
+    for (k, e) in ep.iter().enumerate() {
+        let (r, v) = state(k);
+        let _ = writeln!(
+            out,
+            "{e} {:e} {:e} {:e} {:e} {:e} {:e}",
+            r.x, r.y, r.z, v.x, v.y, v.z
+        );
+    }
+    out
 }
 
 fn object_name(m: &Mission) -> String {
@@ -111,65 +139,25 @@ fn object_name(m: &Mission) -> String {
 
 /// The spacecraft OEM 2.0 (state relative to the target in {N}, km and km/s), one segment.
 pub fn oem(m: &Mission) -> String {
-    let (ep, ts) = epochs(m);
-    let mut out = String::new();
-    header(&mut out, "OEM", "2.0", m);
-    if ep.is_empty() {
-        return out;
-    }
-    oem_meta(
-        &mut out,
-        &object_name(m),
-        &ts,
-        &ep[0],
-        &ep[ep.len() - 1],
-        Some(("HERMITE", 5)),
-    );
-    for (s, e) in m.samples.iter().zip(&ep) {
-        let r = s.r_n / 1e3;
-        let v = s.v_n / 1e3;
-        let _ = writeln!(
-            out,
-            "{e} {:e} {:e} {:e} {:e} {:e} {:e}",
-            r.x, r.y, r.z, v.x, v.y, v.z
-        );
-    }
-    out
+    oem_with(m, &object_name(m), ("HERMITE", 5), |k| {
+        let s = &m.samples[k];
+        (s.r_n / 1e3, s.v_n / 1e3)
+    })
 }
 
 /// The Sun OEM 2.0: the Sun direction of every sample at 1 AU from the target, in {N}.
 pub fn sun_oem(m: &Mission) -> String {
-    let (ep, ts) = epochs(m);
-    let mut out = String::new();
-    header(&mut out, "OEM", "2.0", m);
-    if ep.is_empty() {
-        return out;
-    }
-    oem_meta(
-        &mut out,
-        "SUN",
-        &ts,
-        &ep[0],
-        &ep[ep.len() - 1],
-        Some(("LAGRANGE", 5)),
-    );
     let n = m.samples.len();
-    for (k, (s, e)) in m.samples.iter().zip(&ep).enumerate() {
-        let r = s.sun_n.into_inner() * AU_KM;
+    let sun = |k: usize| m.samples[k].sun_n.into_inner();
+    oem_with(m, "SUN", ("LAGRANGE", 5), |k| {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
         let v = if b > a {
-            (m.samples[b].sun_n.into_inner() - m.samples[a].sun_n.into_inner()) * AU_KM
-                / (m.samples[b].t - m.samples[a].t)
+            (sun(b) - sun(a)) * AU_KM / (m.samples[b].t - m.samples[a].t)
         } else {
-            nalgebra::Vector3::zeros()
+            Vector3::zeros()
         };
-        let _ = writeln!(
-            out,
-            "{e} {:e} {:e} {:e} {:e} {:e} {:e}",
-            r.x, r.y, r.z, v.x, v.y, v.z
-        );
-    }
-    out
+        (sun(k) * AU_KM, v)
+    })
 }
 
 /// The target AEM 1.0: `R_N/T` quaternions (A = {N}, B = {T}, A2B, scalar last).
@@ -180,20 +168,24 @@ pub fn aem(m: &Mission) -> String {
     if ep.is_empty() {
         return out;
     }
-    out.push_str("META_START\n");
-    let _ = writeln!(out, "OBJECT_NAME = TARGET");
-    let _ = writeln!(out, "OBJECT_ID = RAFFAELLO-MAP");
-    let _ = writeln!(out, "CENTER_NAME = {CENTER_NAME}");
-    let _ = writeln!(out, "REF_FRAME_A = {FRAME_N}");
-    let _ = writeln!(out, "REF_FRAME_B = {FRAME_T}");
-    let _ = writeln!(out, "ATTITUDE_DIR = A2B");
-    let _ = writeln!(out, "TIME_SYSTEM = {ts}");
-    let _ = writeln!(out, "START_TIME = {}", ep[0]);
-    let _ = writeln!(out, "STOP_TIME = {}", ep[ep.len() - 1]);
-    let _ = writeln!(out, "ATTITUDE_TYPE = QUATERNION");
-    let _ = writeln!(out, "QUATERNION_TYPE = LAST");
-    let _ = writeln!(out, "INTERPOLATION_METHOD = SLERP");
-    out.push_str("META_STOP\n\nDATA_START\n");
+    metadata(
+        &mut out,
+        &[
+            ("OBJECT_NAME", "TARGET"),
+            ("OBJECT_ID", "RAFFAELLO-MAP"),
+            ("CENTER_NAME", CENTER_NAME),
+            ("REF_FRAME_A", FRAME_N),
+            ("REF_FRAME_B", FRAME_T),
+            ("ATTITUDE_DIR", "A2B"),
+            ("TIME_SYSTEM", &ts),
+            ("START_TIME", &ep[0]),
+            ("STOP_TIME", &ep[ep.len() - 1]),
+            ("ATTITUDE_TYPE", "QUATERNION"),
+            ("QUATERNION_TYPE", "LAST"),
+            ("INTERPOLATION_METHOD", "SLERP"),
+        ],
+    );
+    out.push_str("DATA_START\n");
     for (s, e) in m.samples.iter().zip(&ep) {
         let q = s.q_n_t.quaternion();
         let _ = writeln!(out, "{e} {:e} {:e} {:e} {:e}", q.i, q.j, q.k, q.w);

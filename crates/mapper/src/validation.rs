@@ -235,9 +235,33 @@ impl FrameAcc {
     }
 }
 
-/// `R_G/S(t)` rebuilt from x the way sec. 2.3.4 does: `R_O/R(t) R_R/F R_F/S`.
-fn r_g_s(r_f_s: &Matrix3<f64>, sun_g: &Unit<Vector3<f64>>, x: &X, t: f64) -> Matrix3<f64> {
-    rodrigues(sun_g, x[1] * t) * rodrigues(sun_g, x[0]) * r_f_s
+/// The frame chain of a leg at one x, rebuilt the way sec. 2.3.4 does (independently of
+/// [`MapperCore`]'s own composition): `R_F/S` from the leg's and the lamp's Sun directions,
+/// Ω = x₂ ᴳŝ, and δ_T to bring `ω_S/N` to facility time.
+struct Chain {
+    r_f_s: Matrix3<f64>,
+    sun_g: Unit<Vector3<f64>>,
+    omega: Vector3<f64>,
+    x: X,
+    delta_t: f64,
+}
+
+impl Chain {
+    fn new(facility: &Facility, leg: &Leg, x: X) -> Self {
+        let sun_g = facility.lamp.sun_g();
+        Chain {
+            r_f_s: align(&leg.sun_s, &sun_g),
+            sun_g,
+            omega: sun_g.into_inner() * x[1],
+            x,
+            delta_t: leg.scaling.delta_t,
+        }
+    }
+
+    /// `R_G/S(t) = R_O/R(t) R_R/F R_F/S`.
+    fn r_g_s(&self, t: f64) -> Matrix3<f64> {
+        rodrigues(&self.sun_g, self.x[1] * t) * rodrigues(&self.sun_g, self.x[0]) * self.r_f_s
+    }
 }
 
 /// Validates a leg evaluation `eval` (from [`MapperCore::evaluate`] on `leg` in `facility`)
@@ -260,11 +284,8 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
         }
     };
     let robots = core.robots();
-    let x = eval.x;
-    let sun_g = facility.lamp.sun_g();
-    let r_f_s = align(&leg.sun_s, &sun_g);
-    let omega = sun_g.into_inner() * x[1];
-    let delta_t = leg.scaling.delta_t;
+    let chain = Chain::new(facility, leg, eval.x);
+    let sun_g = chain.sun_g;
     let semi = facility.mockup.semi_axes();
     let surface = ellipsoid_points(&semi, SURFACE_POINTS);
     let cam = &facility.camera;
@@ -318,9 +339,7 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
                 e.damped_samples += 1;
             }
         }
-        validate_sample(
-            s, leg, &rec, &r_f_s, &sun_g, &omega, &x, delta_t, &mut acc_t, &mut acc_n,
-        );
+        validate_sample(s, leg, &rec, &chain, &mut acc_t, &mut acc_n);
 
         // Camera emulation and invariance.
         let r_s_t = s.r_s_t.matrix();
@@ -375,16 +394,11 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
     report
 }
 
-#[allow(clippy::too_many_arguments)]
 fn validate_sample(
     s: &LegSample,
     leg: &Leg,
     rec: &Reconstructed,
-    r_f_s: &Matrix3<f64>,
-    sun_g: &Unit<Vector3<f64>>,
-    omega: &Vector3<f64>,
-    x: &X,
-    delta_t: f64,
+    chain: &Chain,
     acc_t: &mut FrameAcc,
     acc_n: &mut FrameAcc,
 ) {
@@ -393,7 +407,7 @@ fn validate_sample(
     let dp = rec.t_g_c.translation.vector - rec.t_g_t.translation.vector;
     let dv = lin(&rec.twist_c) - lin(&rec.twist_t);
     let w_t = ang(&rec.twist_t);
-    let sun = sun_g.into_inner();
+    let sun = chain.sun_g.into_inner();
 
     // {T}: from FK only.
     let r_t_g = r_g_t.transpose();
@@ -416,11 +430,11 @@ fn validate_sample(
     );
 
     // {N}: R_N/G = R_N/S R_S/G(t), R_S/G = (R_O/R R_R/F R_F/S)ᵀ.
-    let n = reconstruct_n(s, rec, r_f_s, sun_g, omega, x, delta_t);
+    let n = reconstruct_n(s, rec, chain);
     let (n_r, n_v, n_r_n_c, n_r_n_t, n_sun) = (n.r, n.v, n.r_n_c, n.r_n_t, n.sun);
     let r_n_s = s.r_s_n.matrix().transpose();
     let ref_n_r = r_n_s * s.r_s;
-    let w_sn = s.w_s_n / delta_t;
+    let w_sn = s.w_s_n / chain.delta_t;
     let ref_n_v = r_n_s * (s.v_s + w_sn.cross(&s.r_s));
     let ref_n_c = r_n_s * s.r_s_c.matrix();
     let ref_n_t = r_n_s * s.r_s_t.matrix();
@@ -445,28 +459,20 @@ struct NState {
 
 /// ᴺr_C = R_N/G Δp, ᴺv_C = R_N/S (ω_S/N × ˢΔp + R_S/G (Δv − Ω × Δp)), R_N/C, R_N/T, ᴺŝ,
 /// with Δp = p_C − p_T, Δv = v_C − v_T from FK, Ω = x₂ ᴳŝ and ω_S/N = `w_s_n`/δ_T.
-fn reconstruct_n(
-    s: &LegSample,
-    rec: &Reconstructed,
-    r_f_s: &Matrix3<f64>,
-    sun_g: &Unit<Vector3<f64>>,
-    omega: &Vector3<f64>,
-    x: &X,
-    delta_t: f64,
-) -> NState {
+fn reconstruct_n(s: &LegSample, rec: &Reconstructed, chain: &Chain) -> NState {
     let dp = rec.t_g_c.translation.vector - rec.t_g_t.translation.vector;
     let dv = lin(&rec.twist_c) - lin(&rec.twist_t);
-    let r_s_g = r_g_s(r_f_s, sun_g, x, s.t).transpose();
+    let r_s_g = chain.r_g_s(s.t).transpose();
     let r_n_s = s.r_s_n.matrix().transpose();
     let r_n_g = r_n_s * r_s_g;
-    let w_sn = s.w_s_n / delta_t; // ω_S/N in {S}, per facility second
+    let w_sn = s.w_s_n / chain.delta_t; // ω_S/N in {S}, per facility second
     let s_dp = r_s_g * dp;
     NState {
         r: r_n_s * s_dp,
-        v: r_n_s * (w_sn.cross(&s_dp) + r_s_g * (dv - omega.cross(&dp))),
+        v: r_n_s * (w_sn.cross(&s_dp) + r_s_g * (dv - chain.omega.cross(&dp))),
         r_n_c: r_n_g * rot(&rec.t_g_c),
         r_n_t: r_n_g * rot(&rec.t_g_t),
-        sun: r_n_g * sun_g.into_inner(),
+        sun: r_n_g * chain.sun_g.into_inner(),
     }
 }
 
@@ -491,10 +497,7 @@ pub fn validate_against_mission(
 ) -> Result<FrameErrors, MapError> {
     let core = MapperCore::new(facility, leg)?;
     let robots = core.robots();
-    let x = eval.x;
-    let sun_g = facility.lamp.sun_g();
-    let r_f_s = align(&leg.sun_s, &sun_g);
-    let omega = sun_g.into_inner() * x[1];
+    let chain = Chain::new(facility, leg, eval.x);
     let Scaling { delta_l, delta_t } = leg.scaling;
     let mut acc = FrameAcc::default();
     for (pos, se) in eval.samples.iter().enumerate() {
@@ -514,7 +517,7 @@ pub fn validate_against_mission(
                 error: gp12_kin::KinError::NonFiniteInput,
             },
         )?;
-        let n = reconstruct_n(s, &rec, &r_f_s, &sun_g, &omega, &x, delta_t);
+        let n = reconstruct_n(s, &rec, &chain);
         let r = n.r / delta_l;
         let v = n.v * (delta_t / delta_l);
         let r_n_t_ref = m.q_n_t.to_rotation_matrix().into_inner();

@@ -26,8 +26,8 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use super::kvn::{self, Item};
 use super::oem::data_values;
 use super::{
-    block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch,
-    time_system,
+    check_in_span, is_marker, is_repeated_record, keyword_choice, missing_keyword, read_block,
+    read_message, record_epoch, segment_times, unknown_keyword,
 };
 use crate::input_error::{InputError, InputErrorKind, Result, QUATERNION_NORM_TOLERANCE};
 
@@ -156,43 +156,16 @@ impl Aem {
     /// Parses AEM KVN text; `source` names it in errors.
     pub fn parse(text: &str, source: &Path) -> Result<Aem> {
         let file = source;
-        let lines = kvn::lines(text, file)?;
-        let mut pos = 0;
-        let (header, _) = read_header(&lines, &mut pos, "CCSDS_AEM_VERS", HEADER_KEYS, file)?;
-        let v2 = header.version.trim() == "2.0";
-        let mut segments = Vec::new();
-        while let Some(l) = lines.get(pos) {
-            match &l.item {
-                Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => {
-                    pos += 1;
-                    segments.push(parse_segment(&lines, &mut pos, l.no, v2, file)?);
-                }
-                Item::Keyword { key, .. } => {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "",
-                        InputErrorKind::UnknownKeyword((*key).into()),
-                    ))
-                }
-                _ => {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "META_START",
-                        InputErrorKind::MissingKeyword("META_START"),
-                    ))
-                }
-            }
-        }
-        if segments.is_empty() {
-            return Err(InputError::new(
-                file,
-                lines.last().map_or(0, |l| l.no),
-                "META_START",
-                InputErrorKind::MissingKeyword("META_START (no attitude segment)"),
-            ));
-        }
+        let (header, segments) = read_message(
+            text,
+            file,
+            "CCSDS_AEM_VERS",
+            HEADER_KEYS,
+            "META_START (no attitude segment)",
+            |lines, pos, meta_line, header| {
+                parse_segment(lines, pos, meta_line, header.version.trim() == "2.0", file)
+            },
+        )?;
         Ok(Aem {
             source: source.to_path_buf(),
             version: header.version,
@@ -211,39 +184,14 @@ fn parse_segment(
     file: &Path,
 ) -> Result<AemSegment> {
     let block = read_block(lines, pos, META_KEYS, Some("META_STOP"), meta_line, file)?;
-    let text_of = |k: &'static str| -> Result<String> { Ok(block.require(k, file)?.0.to_string()) };
-    let object_name = text_of("OBJECT_NAME")?;
-    let object_id = text_of("OBJECT_ID")?;
-    let ref_frame_a = text_of("REF_FRAME_A")?;
-    let ref_frame_b = text_of("REF_FRAME_B")?;
+    let object_name = block.text("OBJECT_NAME", file)?;
+    let object_id = block.text("OBJECT_ID", file)?;
+    let ref_frame_a = block.text("REF_FRAME_A", file)?;
+    let ref_frame_b = block.text("REF_FRAME_B", file)?;
     let (attitude_type, at_line) = block.require("ATTITUDE_TYPE", file)?;
     let attitude_type = attitude_type.to_ascii_uppercase();
-    let (time_system, time_scale) = time_system(&block, file)?;
-    let scale = time_scale.unwrap_or(TimeScale::TAI);
-    block.require("START_TIME", file)?;
-    block.require("STOP_TIME", file)?;
-    let start = block_epoch(&block, "START_TIME", scale, file)?;
-    let ustart = block_epoch(&block, "USEABLE_START_TIME", scale, file)?;
-    let ustop = block_epoch(&block, "USEABLE_STOP_TIME", scale, file)?;
-    let stop = block_epoch(&block, "STOP_TIME", scale, file)?;
-    check_time_order(
-        &block,
-        &[
-            ("START_TIME", start),
-            ("USEABLE_START_TIME", ustart),
-            ("USEABLE_STOP_TIME", ustop),
-            ("STOP_TIME", stop),
-        ],
-        file,
-    )?;
-    let (Some(start_time), Some(stop_time)) = (start, stop) else {
-        return Err(InputError::new(
-            file,
-            meta_line,
-            "START_TIME",
-            InputErrorKind::MissingKeyword("START_TIME"),
-        ));
-    };
+    let times = segment_times(&block, meta_line, file)?;
+    let (scale, start_time, stop_time) = (times.scale, times.start, times.stop);
     // Values per record after the epoch.
     let count = match (v2, attitude_type.as_str()) {
         (_, "QUATERNION") => 4,
@@ -265,25 +213,21 @@ fn parse_segment(
     let attitude_dir = match block.get("ATTITUDE_DIR") {
         None if v2 => AttitudeDir::A2B,
         None => {
-            return Err(InputError::new(
+            return Err(missing_keyword(
                 file,
                 meta_line,
                 "ATTITUDE_DIR",
-                InputErrorKind::MissingKeyword("ATTITUDE_DIR"),
+                "ATTITUDE_DIR",
             ))
         }
-        Some((v, line)) => match v.to_ascii_uppercase().as_str() {
-            "A2B" => AttitudeDir::A2B,
-            "B2A" => AttitudeDir::B2A,
-            other => {
-                return Err(InputError::new(
-                    file,
-                    line,
-                    "ATTITUDE_DIR",
-                    InputErrorKind::InvalidValue(format!("`{other}` (expected A2B or B2A)")),
-                ))
-            }
-        },
+        Some((v, line)) => keyword_choice(
+            v,
+            &[("A2B", AttitudeDir::A2B), ("B2A", AttitudeDir::B2A)],
+            "ATTITUDE_DIR",
+            line,
+            file,
+            |other| format!("`{other}` (expected A2B or B2A)"),
+        )?,
     };
     let quaternion_order = match (v2, block.get("QUATERNION_TYPE")) {
         (true, None) => QuaternionOrder::ScalarLast,
@@ -297,25 +241,24 @@ fn parse_segment(
             ),
         )),
         (false, None) => {
-            return Err(InputError::new(
+            return Err(missing_keyword(
                 file,
                 meta_line,
                 "QUATERNION_TYPE",
-                InputErrorKind::MissingKeyword("QUATERNION_TYPE"),
+                "QUATERNION_TYPE",
             ))
         }
-        (false, Some((v, line))) => match v.to_ascii_uppercase().as_str() {
-            "FIRST" => QuaternionOrder::ScalarFirst,
-            "LAST" => QuaternionOrder::ScalarLast,
-            other => {
-                return Err(InputError::new(
-                    file,
-                    line,
-                    "QUATERNION_TYPE",
-                    InputErrorKind::InvalidValue(format!("`{other}` (expected FIRST or LAST)")),
-                ))
-            }
-        },
+        (false, Some((v, line))) => keyword_choice(
+            v,
+            &[
+                ("FIRST", QuaternionOrder::ScalarFirst),
+                ("LAST", QuaternionOrder::ScalarLast),
+            ],
+            "QUATERNION_TYPE",
+            line,
+            file,
+            |other| format!("`{other}` (expected FIRST or LAST)"),
+        )?,
     };
     let metadata = AemMetadata {
         object_name,
@@ -324,8 +267,8 @@ fn parse_segment(
         ref_frame_a,
         ref_frame_b,
         attitude_dir,
-        time_system,
-        time_scale,
+        time_system: times.time_system,
+        time_scale: times.time_scale,
         start_time,
         stop_time,
         attitude_type,
@@ -337,28 +280,14 @@ fn parse_segment(
     // DATA_START ... DATA_STOP
     loop {
         match lines.get(*pos) {
-            None => {
-                return Err(InputError::new(
-                    file,
-                    meta_line,
-                    "DATA_START",
-                    InputErrorKind::MissingKeyword("DATA_START"),
-                ))
-            }
+            None => return Err(missing_keyword(file, meta_line, "DATA_START", "DATA_START")),
             Some(l) if matches!(l.item, Item::Comment) => *pos += 1,
             Some(l) => match &l.item {
                 Item::Bare(t) if t.len() == 1 && t[0] == "DATA_START" => {
                     *pos += 1;
                     break;
                 }
-                _ => {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "DATA_START",
-                        InputErrorKind::MissingKeyword("DATA_START"),
-                    ))
-                }
+                _ => return Err(missing_keyword(file, l.no, "DATA_START", "DATA_START")),
             },
         }
     }
@@ -383,14 +312,7 @@ fn parse_segment(
         *pos += 1;
         match &l.item {
             Item::Comment => {}
-            Item::Keyword { key, .. } => {
-                return Err(InputError::new(
-                    file,
-                    l.no,
-                    "",
-                    InputErrorKind::UnknownKeyword((*key).into()),
-                ))
-            }
+            Item::Keyword { key, .. } => return Err(unknown_keyword(file, l.no, key)),
             Item::Bare(t) if t.len() == 1 && t[0] == "DATA_STOP" => break,
             Item::Bare(t) if is_marker(t) => {
                 return Err(InputError::new(
@@ -435,32 +357,10 @@ fn parse_segment(
                     AttitudeDir::A2B => q,
                     AttitudeDir::B2A => q.inverse(),
                 };
-                if let Some(prev) = records.last() {
-                    if epoch < prev.epoch {
-                        return Err(InputError::new(
-                            file,
-                            l.no,
-                            "EPOCH",
-                            InputErrorKind::NonMonotonic {
-                                epoch: epoch_text.into(),
-                                previous_line: prev.line,
-                            },
-                        ));
-                    }
-                    if epoch == prev.epoch {
-                        if prev.q_a_b == q_a_b {
-                            continue;
-                        }
-                        return Err(InputError::new(
-                            file,
-                            l.no,
-                            "EPOCH",
-                            InputErrorKind::DuplicateEpoch {
-                                epoch: epoch_text.into(),
-                                previous_line: prev.line,
-                            },
-                        ));
-                    }
+                let previous = records.last().map(|p| (p.epoch, p.line));
+                let same = records.last().is_some_and(|p| p.q_a_b == q_a_b);
+                if is_repeated_record(previous, epoch, same, epoch_text, l.no, file)? {
+                    continue;
                 }
                 records.push(AttitudeRecord {
                     epoch,
@@ -471,11 +371,11 @@ fn parse_segment(
         }
     }
     if records.is_empty() {
-        return Err(InputError::new(
+        return Err(missing_keyword(
             file,
             meta_line,
             "DATA",
-            InputErrorKind::MissingKeyword("attitude data lines"),
+            "attitude data lines",
         ));
     }
     Ok(AemSegment { metadata, records })

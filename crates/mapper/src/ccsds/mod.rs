@@ -59,6 +59,11 @@ impl<'a> Block<'a> {
             InputError::new(file, self.line, key, InputErrorKind::MissingKeyword(key))
         })
     }
+
+    /// The value of a required keyword, owned.
+    pub(crate) fn text(&self, key: &'static str, file: &Path) -> Result<String> {
+        Ok(self.require(key, file)?.0.to_string())
+    }
 }
 
 /// Reads keyword lines from `lines[*pos..]` until a bare `end` marker (consumed) or, if
@@ -91,12 +96,7 @@ pub(crate) fn read_block<'a>(
             Item::Comment => {}
             Item::Keyword { key, value, unit } => {
                 let Some(k) = allowed.iter().copied().find(|a| a == key) else {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "",
-                        InputErrorKind::UnknownKeyword((*key).to_string()),
-                    ));
+                    return Err(unknown_keyword(file, l.no, key));
                 };
                 if let Some(u) = unit {
                     return Err(InputError::new(
@@ -189,6 +189,208 @@ pub(crate) fn read_header<'a>(
         },
         block,
     ))
+}
+
+/// The error for a keyword line where none of the allowed keywords may stand (the field is
+/// left empty: the keyword itself is what is wrong).
+pub(crate) fn unknown_keyword(file: &Path, line: usize, key: &str) -> InputError {
+    InputError::new(
+        file,
+        line,
+        "",
+        InputErrorKind::UnknownKeyword(key.to_string()),
+    )
+}
+
+/// The error for a missing keyword or block marker: `field` is named, `what` is what was
+/// expected there.
+pub(crate) fn missing_keyword(
+    file: &Path,
+    line: usize,
+    field: &'static str,
+    what: &'static str,
+) -> InputError {
+    InputError::new(file, line, field, InputErrorKind::MissingKeyword(what))
+}
+
+/// The value of an enumerated keyword `field` (written `value` at `line`, compared upper
+/// case) among `choices`; anything else is an invalid value described by `refusal` (given
+/// the upper-cased value).
+pub(crate) fn keyword_choice<T: Copy>(
+    value: &str,
+    choices: &[(&str, T)],
+    field: &'static str,
+    line: usize,
+    file: &Path,
+    refusal: impl FnOnce(&str) -> String,
+) -> Result<T> {
+    let upper = value.to_ascii_uppercase();
+    choices
+        .iter()
+        .find(|(name, _)| *name == upper)
+        .map(|&(_, v)| v)
+        .ok_or_else(|| {
+            InputError::new(
+                file,
+                line,
+                field,
+                InputErrorKind::InvalidValue(refusal(&upper)),
+            )
+        })
+}
+
+/// Reads a whole message: the KVN lines of `text`, the header ([`read_header`] with
+/// `version_key` and `header_keys`), then the segments ([`read_segments`], `segment` also
+/// getting the header).
+pub(crate) fn read_message<T>(
+    text: &str,
+    file: &Path,
+    version_key: &'static str,
+    header_keys: &[&'static str],
+    none_found: &'static str,
+    mut segment: impl FnMut(&[Line<'_>], &mut usize, usize, &Header) -> Result<T>,
+) -> Result<(Header, Vec<T>)> {
+    let lines = kvn::lines(text, file)?;
+    let mut pos = 0;
+    let (header, _) = read_header(&lines, &mut pos, version_key, header_keys, file)?;
+    let segments = read_segments(&lines, &mut pos, none_found, file, |pos, meta_line| {
+        segment(&lines, pos, meta_line, &header)
+    })?;
+    Ok((header, segments))
+}
+
+/// Reads the segments after the header: every segment opens with a bare `META_START` line
+/// (consumed here) and is read by `segment(pos, meta_line)`, which leaves `pos` on the line
+/// after the segment. A keyword line between segments is an unknown keyword, any other line a
+/// missing `META_START`; no segment at all is a missing `META_START` named `none_found`.
+pub(crate) fn read_segments<T>(
+    lines: &[Line<'_>],
+    pos: &mut usize,
+    none_found: &'static str,
+    file: &Path,
+    mut segment: impl FnMut(&mut usize, usize) -> Result<T>,
+) -> Result<Vec<T>> {
+    let mut segments = Vec::new();
+    while let Some(l) = lines.get(*pos) {
+        match &l.item {
+            Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => {
+                *pos += 1;
+                segments.push(segment(pos, l.no)?);
+            }
+            Item::Keyword { key, .. } => return Err(unknown_keyword(file, l.no, key)),
+            _ => return Err(missing_keyword(file, l.no, "META_START", "META_START")),
+        }
+    }
+    if segments.is_empty() {
+        return Err(InputError::new(
+            file,
+            lines.last().map_or(0, |l| l.no),
+            "META_START",
+            InputErrorKind::MissingKeyword(none_found),
+        ));
+    }
+    Ok(segments)
+}
+
+/// The time keywords of an OEM or AEM metadata block.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct SegmentTimes {
+    /// `TIME_SYSTEM` as written, upper case.
+    pub(crate) time_system: String,
+    /// Its hifitime scale, `None` for systems hifitime does not model.
+    pub(crate) time_scale: Option<TimeScale>,
+    /// The scale epochs are read in (TAI for the unmodelled systems).
+    pub(crate) scale: TimeScale,
+    /// `START_TIME`.
+    pub(crate) start: Epoch,
+    /// `USEABLE_START_TIME`, if given.
+    pub(crate) useable_start: Option<Epoch>,
+    /// `USEABLE_STOP_TIME`, if given.
+    pub(crate) useable_stop: Option<Epoch>,
+    /// `STOP_TIME`.
+    pub(crate) stop: Epoch,
+}
+
+/// Reads `TIME_SYSTEM`, the required `START_TIME` and `STOP_TIME` and the optional
+/// `USEABLE_START_TIME` / `USEABLE_STOP_TIME` of a metadata block opened at `meta_line`, and
+/// checks `START ≤ USEABLE_START ≤ USEABLE_STOP ≤ STOP`.
+pub(crate) fn segment_times(
+    block: &Block<'_>,
+    meta_line: usize,
+    file: &Path,
+) -> Result<SegmentTimes> {
+    let (time_system, time_scale) = time_system(block, file)?;
+    let scale = time_scale.unwrap_or(TimeScale::TAI);
+    block.require("START_TIME", file)?;
+    block.require("STOP_TIME", file)?;
+    let start = block_epoch(block, "START_TIME", scale, file)?;
+    let useable_start = block_epoch(block, "USEABLE_START_TIME", scale, file)?;
+    let useable_stop = block_epoch(block, "USEABLE_STOP_TIME", scale, file)?;
+    let stop = block_epoch(block, "STOP_TIME", scale, file)?;
+    check_time_order(
+        block,
+        &[
+            ("START_TIME", start),
+            ("USEABLE_START_TIME", useable_start),
+            ("USEABLE_STOP_TIME", useable_stop),
+            ("STOP_TIME", stop),
+        ],
+        file,
+    )?;
+    let (Some(start), Some(stop)) = (start, stop) else {
+        return Err(missing_keyword(file, meta_line, "START_TIME", "START_TIME"));
+    };
+    Ok(SegmentTimes {
+        time_system,
+        time_scale,
+        scale,
+        start,
+        useable_start,
+        useable_stop,
+        stop,
+    })
+}
+
+/// Orders a data record after the previous one (`previous`: its epoch and line): an earlier
+/// epoch is non-monotonic, an equal epoch is either an exact repetition (`same_data`; returns
+/// `true`: drop the record) or a duplicate epoch with other data.
+pub(crate) fn is_repeated_record(
+    previous: Option<(Epoch, usize)>,
+    epoch: Epoch,
+    same_data: bool,
+    text: &str,
+    line: usize,
+    file: &Path,
+) -> Result<bool> {
+    let Some((prev, previous_line)) = previous else {
+        return Ok(false);
+    };
+    if epoch < prev {
+        return Err(InputError::new(
+            file,
+            line,
+            "EPOCH",
+            InputErrorKind::NonMonotonic {
+                epoch: text.into(),
+                previous_line,
+            },
+        ));
+    }
+    if epoch == prev {
+        if same_data {
+            return Ok(true);
+        }
+        return Err(InputError::new(
+            file,
+            line,
+            "EPOCH",
+            InputErrorKind::DuplicateEpoch {
+                epoch: text.into(),
+                previous_line,
+            },
+        ));
+    }
+    Ok(false)
 }
 
 /// A parsed `TIME_SYSTEM`: the name as written and the hifitime carrier scale

@@ -7,8 +7,8 @@ use nalgebra::Vector3;
 
 use super::kvn::{self, Item};
 use super::{
-    block_epoch, check_in_span, check_time_order, is_marker, read_block, read_header, record_epoch,
-    time_system,
+    check_in_span, is_marker, is_repeated_record, keyword_choice, missing_keyword, read_block,
+    read_message, record_epoch, segment_times, unknown_keyword,
 };
 use crate::input_error::{InputError, InputErrorKind, Result};
 
@@ -191,42 +191,14 @@ impl Oem {
     /// Parses OEM KVN text; `source` names it in errors.
     pub fn parse(text: &str, source: &Path) -> Result<Oem> {
         let file = source;
-        let lines = kvn::lines(text, file)?;
-        let mut pos = 0;
-        let (header, _) = read_header(&lines, &mut pos, "CCSDS_OEM_VERS", HEADER_KEYS, file)?;
-        let mut segments = Vec::new();
-        while let Some(l) = lines.get(pos) {
-            match &l.item {
-                Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => {
-                    pos += 1;
-                    segments.push(parse_segment(&lines, &mut pos, l.no, file)?);
-                }
-                Item::Keyword { key, .. } => {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "",
-                        InputErrorKind::UnknownKeyword((*key).into()),
-                    ))
-                }
-                _ => {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "META_START",
-                        InputErrorKind::MissingKeyword("META_START"),
-                    ))
-                }
-            }
-        }
-        if segments.is_empty() {
-            return Err(InputError::new(
-                file,
-                lines.last().map_or(0, |l| l.no),
-                "META_START",
-                InputErrorKind::MissingKeyword("META_START (no ephemeris segment)"),
-            ));
-        }
+        let (header, segments) = read_message(
+            text,
+            file,
+            "CCSDS_OEM_VERS",
+            HEADER_KEYS,
+            "META_START (no ephemeris segment)",
+            |lines, pos, meta_line, _| parse_segment(lines, pos, meta_line, file),
+        )?;
         Ok(Oem {
             source: source.to_path_buf(),
             version: header.version,
@@ -244,52 +216,26 @@ fn parse_segment(
     file: &Path,
 ) -> Result<OemSegment> {
     let block = read_block(lines, pos, META_KEYS, Some("META_STOP"), meta_line, file)?;
-    let text_of = |k: &'static str| -> Result<String> { Ok(block.require(k, file)?.0.to_string()) };
-    let object_name = text_of("OBJECT_NAME")?;
-    let object_id = text_of("OBJECT_ID")?;
-    let center_name = text_of("CENTER_NAME")?;
-    let ref_frame = text_of("REF_FRAME")?;
-    let (time_system, time_scale) = time_system(&block, file)?;
-    let scale = time_scale.unwrap_or(TimeScale::TAI);
-    block.require("START_TIME", file)?;
-    block.require("STOP_TIME", file)?;
-    let start = block_epoch(&block, "START_TIME", scale, file)?;
-    let ustart = block_epoch(&block, "USEABLE_START_TIME", scale, file)?;
-    let ustop = block_epoch(&block, "USEABLE_STOP_TIME", scale, file)?;
-    let stop = block_epoch(&block, "STOP_TIME", scale, file)?;
-    check_time_order(
-        &block,
-        &[
-            ("START_TIME", start),
-            ("USEABLE_START_TIME", ustart),
-            ("USEABLE_STOP_TIME", ustop),
-            ("STOP_TIME", stop),
-        ],
-        file,
-    )?;
-    let (Some(start_time), Some(stop_time)) = (start, stop) else {
-        return Err(InputError::new(
-            file,
-            meta_line,
-            "START_TIME",
-            InputErrorKind::MissingKeyword("START_TIME"),
-        ));
-    };
+    let object_name = block.text("OBJECT_NAME", file)?;
+    let object_id = block.text("OBJECT_ID", file)?;
+    let center_name = block.text("CENTER_NAME", file)?;
+    let ref_frame = block.text("REF_FRAME", file)?;
+    let times = segment_times(&block, meta_line, file)?;
+    let (scale, start_time, stop_time) = (times.scale, times.start, times.stop);
     let interpolation = match block.get("INTERPOLATION") {
         None => None,
-        Some((v, line)) => Some(match v.to_ascii_uppercase().as_str() {
-            "HERMITE" => Interpolation::Hermite,
-            "LAGRANGE" => Interpolation::Lagrange,
-            "LINEAR" => Interpolation::Linear,
-            other => {
-                return Err(InputError::new(
-                    file,
-                    line,
-                    "INTERPOLATION",
-                    InputErrorKind::InvalidValue(format!("unknown interpolation method {other}")),
-                ))
-            }
-        }),
+        Some((v, line)) => Some(keyword_choice(
+            v,
+            &[
+                ("HERMITE", Interpolation::Hermite),
+                ("LAGRANGE", Interpolation::Lagrange),
+                ("LINEAR", Interpolation::Linear),
+            ],
+            "INTERPOLATION",
+            line,
+            file,
+            |other| format!("unknown interpolation method {other}"),
+        )?),
     };
     let interpolation_degree = match block.get("INTERPOLATION_DEGREE") {
         None => None,
@@ -315,11 +261,11 @@ fn parse_segment(
         center_name,
         ref_frame,
         ref_frame_epoch: block.get("REF_FRAME_EPOCH").map(|v| v.0.to_string()),
-        time_system,
-        time_scale,
+        time_system: times.time_system,
+        time_scale: times.time_scale,
         start_time,
-        useable_start_time: ustart,
-        useable_stop_time: ustop,
+        useable_start_time: times.useable_start,
+        useable_stop_time: times.useable_stop,
         stop_time,
         interpolation,
         interpolation_degree,
@@ -332,14 +278,7 @@ fn parse_segment(
     while let Some(l) = lines.get(*pos) {
         match &l.item {
             Item::Comment => {}
-            Item::Keyword { key, .. } => {
-                return Err(InputError::new(
-                    file,
-                    l.no,
-                    "",
-                    InputErrorKind::UnknownKeyword((*key).into()),
-                ))
-            }
+            Item::Keyword { key, .. } => return Err(unknown_keyword(file, l.no, key)),
             Item::Bare(t) if t.len() == 1 && t[0] == "META_START" => break,
             Item::Bare(t) if t.len() == 1 && t[0] == "COVARIANCE_START" => {
                 *pos += 1;
@@ -347,11 +286,11 @@ fn parse_segment(
                 // After a covariance block only a new segment or the end may follow.
                 if let Some(n) = lines.get(*pos) {
                     if !matches!(&n.item, Item::Bare(t) if t.len() == 1 && t[0] == "META_START") {
-                        return Err(InputError::new(
+                        return Err(missing_keyword(
                             file,
                             n.no,
                             "META_START",
-                            InputErrorKind::MissingKeyword("META_START after COVARIANCE_STOP"),
+                            "META_START after COVARIANCE_STOP",
                         ));
                     }
                 }
@@ -398,33 +337,13 @@ fn parse_segment(
                     v: Vector3::new(vals[3], vals[4], vals[5]),
                     a: (vals.len() == 9).then(|| Vector3::new(vals[6], vals[7], vals[8])),
                 };
-                if let Some(prev) = states.last() {
-                    if epoch < prev.epoch {
-                        return Err(InputError::new(
-                            file,
-                            l.no,
-                            "EPOCH",
-                            InputErrorKind::NonMonotonic {
-                                epoch: epoch_text.into(),
-                                previous_line: prev.line,
-                            },
-                        ));
-                    }
-                    if epoch == prev.epoch {
-                        if prev.r == s.r && prev.v == s.v && prev.a == s.a {
-                            *pos += 1;
-                            continue; // exact repetition: dropped
-                        }
-                        return Err(InputError::new(
-                            file,
-                            l.no,
-                            "EPOCH",
-                            InputErrorKind::DuplicateEpoch {
-                                epoch: epoch_text.into(),
-                                previous_line: prev.line,
-                            },
-                        ));
-                    }
+                let previous = states.last().map(|p| (p.epoch, p.line));
+                let same = states
+                    .last()
+                    .is_some_and(|p| p.r == s.r && p.v == s.v && p.a == s.a);
+                if is_repeated_record(previous, epoch, same, epoch_text, l.no, file)? {
+                    *pos += 1;
+                    continue; // exact repetition: dropped
                 }
                 states.push(s);
             }
@@ -432,11 +351,11 @@ fn parse_segment(
         *pos += 1;
     }
     if states.is_empty() {
-        return Err(InputError::new(
+        return Err(missing_keyword(
             file,
             meta_line,
             "DATA",
-            InputErrorKind::MissingKeyword("ephemeris data lines after META_STOP"),
+            "ephemeris data lines after META_STOP",
         ));
     }
     Ok(OemSegment {
@@ -471,12 +390,7 @@ fn skip_covariance(
             Item::Comment => {}
             Item::Keyword { key, value, unit } => {
                 let Some(k) = COV_KEYS.iter().copied().find(|k| k == key) else {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "",
-                        InputErrorKind::UnknownKeyword((*key).into()),
-                    ));
+                    return Err(unknown_keyword(file, l.no, key));
                 };
                 if unit.is_some() {
                     return Err(InputError::new(
@@ -532,12 +446,7 @@ fn skip_covariance(
             }
             Item::Bare(t) => {
                 if !in_matrix {
-                    return Err(InputError::new(
-                        file,
-                        l.no,
-                        "EPOCH",
-                        InputErrorKind::MissingKeyword("EPOCH"),
-                    ));
+                    return Err(missing_keyword(file, l.no, "EPOCH", "EPOCH"));
                 }
                 row += 1;
                 if row > 6 || t.len() != row {
