@@ -6,5 +6,7 @@
 mod cli_kin;
 /// map, verify, inspect, facility, export-mission, report; exit codes.
 mod cli_map;
+/// report: the cost/constraint landscape figure, its data files and options.
+mod cli_report;
 /// Running the binary in fresh directories.
 mod util;

@@ -220,12 +220,19 @@ pub(crate) struct ReportArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
-    /// Leg whose cost/constraint landscape over (x1, x3) is drawn.
-    #[arg(long, value_name = "ID", default_value_t = 0)]
-    pub(crate) landscape_leg: usize,
-    /// Landscape grid resolution per axis.
-    #[arg(long, value_name = "N", default_value_t = 25, value_parser = clap::value_parser!(u32).range(3..=200))]
-    pub(crate) grid: u32,
+    /// Plan leg id (the `leg` column of `map` and `inspect`) whose cost/constraint landscape
+    /// over (x1, x3) is drawn, at x2 fixed to its optimum, on the samples the solver used.
+    /// Default: the first leg of the plan, i.e. the first converged leg piece. A leg that is
+    /// not in the plan is an error (exit 2, nothing written).
+    #[arg(long, value_name = "ID")]
+    pub(crate) landscape_leg: Option<usize>,
+    /// Landscape grid: N1xN3 nodes over the facility's x1 bounds (periodic, [0, 2pi) by
+    /// default) and x3 bounds (ends included), or one N for both; N1 in 4..=240, N3 in
+    /// 3..=160. A zoom around the optimum uses a grid of the same size. Nodes are evaluated in
+    /// parallel; the result does not depend on the thread count.
+    #[arg(long, value_name = "N1xN3", default_value = crate::commands::report::DEFAULT_GRID,
+          value_parser = crate::commands::report::parse_grid)]
+    pub(crate) grid: crate::commands::report::Grid,
     /// Facility to use instead of the one recorded in the plan.
     #[arg(long, value_name = "FILE")]
     pub(crate) facility: Option<PathBuf>,

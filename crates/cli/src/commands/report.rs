@@ -1,8 +1,9 @@
 //! `raffaello-map report` / `map --report DIR`: SVG figures in the manner of the thesis'
 //! chapter 3, computed from a plan (joint angles with limits, reach margins, manipulability
-//! μ1..μ3, per-leg validation errors, a top view of the room with both EE paths) and an
-//! `index.html` linking them with the per-leg table. The SVG is written directly (no fonts or
-//! system libraries needed).
+//! μ1..μ3, per-leg validation errors, a top view of the room with both EE paths, the
+//! cost/constraint landscape of one leg over (x₁, x₃) — see [`landscape`]) and an `index.html`
+//! linking them with the per-leg table. The SVG is written directly (no fonts or system
+//! libraries needed).
 
 use crate::cli::ReportArgs;
 use crate::config::load_facility;
@@ -13,6 +14,11 @@ use mapper::facility::Facility;
 use mapper::plan::{self, Plan};
 use std::fmt::Write as _;
 use std::path::Path;
+
+mod landscape;
+mod landscape_svg;
+
+pub(crate) use landscape::{parse_grid, Grid, Request as LandscapeRequest, DEFAULT_GRID};
 
 const W: f64 = 640.0;
 const H: f64 = 260.0;
@@ -466,30 +472,111 @@ fn top_view(d: &Derived, f: &Facility) -> String {
     svg_doc(W, H, &body)
 }
 
-/// Write every figure and `index.html` into `dir` for `plan` in `facility`.
-pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::Result<Vec<String>> {
+/// The landscape figure's outcome: computed, or why not.
+enum LandscapeFigure {
+    Drawn(Box<landscape::Landscape>),
+    Skipped(String),
+}
+
+/// Compute the landscape asked for. An explicitly requested leg that is not in the plan, or
+/// whose landscape cannot be computed, is an error (nothing is written); for the default leg a
+/// failure only leaves the figure out, with the reason in `index.html` and a warning.
+fn landscape_figure(
+    p: &Plan,
+    f: &Facility,
+    req: &LandscapeRequest,
+) -> anyhow::Result<LandscapeFigure> {
+    let Some(rec) = landscape::select(p, req)? else {
+        return Ok(LandscapeFigure::Skipped(
+            "the plan has no leg (no piece converged)".into(),
+        ));
+    };
+    match landscape::compute(p, rec, f, req) {
+        Ok(l) => Ok(LandscapeFigure::Drawn(Box::new(l))),
+        Err(e) if req.leg.is_none() => {
+            tracing::warn!("no landscape figure: {e:#}");
+            Ok(LandscapeFigure::Skipped(format!("{e:#}")))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Write every figure and `index.html` into `dir` for `plan` in `facility`; the landscape of
+/// the leg `req` asks for. Everything is computed before the first file is written.
+pub(crate) fn write_plan_report(
+    dir: &Path,
+    p: &Plan,
+    f: &Facility,
+    req: &LandscapeRequest,
+) -> anyhow::Result<Vec<String>> {
+    let land = landscape_figure(p, f, req)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let d = derive(p, f);
-    let figures = [
+    let mut figures = vec![
         (
             "joints_gp12_1.svg",
-            "GP12_1 joint angles with limits",
+            "GP12_1 joint angles with limits".to_string(),
             joints_figure(&d, f, 0),
         ),
         (
             "joints_gp12_2.svg",
-            "GP12_2 joint angles with limits",
+            "GP12_2 joint angles with limits".into(),
             joints_figure(&d, f, 1),
         ),
-        ("reach.svg", "Reach margins", reach_figure(&d, f)),
-        ("manipulability.svg", "Manipulability μ1..μ3", mu_figure(&d)),
+        ("reach.svg", "Reach margins".into(), reach_figure(&d, f)),
+        (
+            "manipulability.svg",
+            "Manipulability μ1..μ3".into(),
+            mu_figure(&d),
+        ),
         (
             "validation.svg",
-            "Validation errors per leg",
+            "Validation errors per leg".into(),
             validation_figure(p),
         ),
-        ("top_view.svg", "Top view with EE paths", top_view(&d, f)),
+        (
+            "top_view.svg",
+            "Top view with EE paths".into(),
+            top_view(&d, f),
+        ),
     ];
+    let mut data_files = Vec::new();
+    let mut zoom_svg = None;
+    let landscape_html = match &land {
+        LandscapeFigure::Drawn(l) => {
+            figures.push((
+                "landscape.svg",
+                format!(
+                    "Cost/constraint landscape over (x1, x3), leg {} (piece {})",
+                    l.id, l.label
+                ),
+                landscape_svg::svg(l),
+            ));
+            data_files.push(("landscape.csv", landscape::csv(l)));
+            data_files.push(("landscape.json", landscape::summary_json(l)?));
+            let mut html = format!("<p>{}</p>", esc(&l.caption()));
+            if let Some(z) = &l.zoom {
+                data_files.push(("landscape_zoom.csv", landscape::csv(z)));
+                let _ = write!(
+                    html,
+                    "<p><a href=\"landscape_zoom.svg\"><img src=\"landscape_zoom.svg\" \
+                     alt=\"landscape near the optimum\"></a></p><p>{}</p>",
+                    esc(&z.caption())
+                );
+                zoom_svg = Some(landscape_svg::svg(z));
+            }
+            html.push_str(
+                "<p>Grid values: <a href=\"landscape.csv\">landscape.csv</a>, \
+                 <a href=\"landscape_zoom.csv\">landscape_zoom.csv</a>; summary: \
+                 <a href=\"landscape.json\">landscape.json</a>.</p>\n",
+            );
+            html
+        }
+        LandscapeFigure::Skipped(why) => format!(
+            "<h2>Cost/constraint landscape</h2><p>Not drawn: {}</p>\n",
+            esc(why)
+        ),
+    };
     let mut html = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>raffaello-map report</title></head><body><h1>raffaello-map report</h1>\n<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\"><tr><th>leg</th><th>piece</th><th>hemisphere</th><th>samples</th><th>start [s]</th><th>end [s]</th><th>x1 [rad]</th><th>x2 [rad/s]</th><th>x3</th><th>cost</th><th>max g</th><th>status</th></tr>\n");
     for l in &p.legs {
         let r = &l.record;
@@ -506,9 +593,24 @@ pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::R
         let _ = writeln!(
             html,
             "<h2>{}</h2><p><a href=\"{name}\"><img src=\"{name}\" alt=\"{}\"></a></p>",
-            esc(title),
-            esc(title)
+            esc(&title),
+            esc(&title)
         );
+        if name == "landscape.svg" {
+            html.push_str(&landscape_html);
+        }
+        names.push(name.to_string());
+    }
+    if matches!(land, LandscapeFigure::Skipped(_)) {
+        html.push_str(&landscape_html);
+    }
+    if let Some(svg) = zoom_svg {
+        // Shown in index.html with the landscape above.
+        mapper::plan::write_atomically(&dir.join("landscape_zoom.svg"), svg.as_bytes())?;
+        names.push("landscape_zoom.svg".into());
+    }
+    for (name, text) in data_files {
+        mapper::plan::write_atomically(&dir.join(name), text.as_bytes())?;
         names.push(name.to_string());
     }
     html.push_str("</body></html>\n");
@@ -517,10 +619,11 @@ pub(crate) fn write_plan_report(dir: &Path, p: &Plan, f: &Facility) -> anyhow::R
     Ok(names)
 }
 
-/// Report for an in-memory map run (`map --report DIR`).
+/// Report for an in-memory map run (`map --report DIR`): the landscape of the first leg on
+/// the default grid; the mission inputs are re-read from the paths `map` was given.
 pub(crate) fn write_report(dir: &Path, bytes: &[u8], f: &Facility) -> anyhow::Result<Vec<String>> {
     let p = plan::read(bytes)?;
-    write_plan_report(dir, &p, f)
+    write_plan_report(dir, &p, f, &LandscapeRequest::default())
 }
 
 /// Run the command.
@@ -547,7 +650,16 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             (plan::read(&bytes)?, run.config.facility)
         }
     };
-    let names = write_plan_report(&args.out, &p, &f)?;
+    let req = LandscapeRequest {
+        leg: args.landscape_leg,
+        grid: args.grid,
+        plan_dir: args
+            .plan
+            .as_deref()
+            .and_then(Path::parent)
+            .map(Path::to_path_buf),
+    };
+    let names = write_plan_report(&args.out, &p, &f, &req)?;
     if !args.quiet {
         for n in names {
             println!("{}", args.out.join(n).display());
