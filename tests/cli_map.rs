@@ -6,21 +6,14 @@ use mapper::facility::Facility;
 use mapper::plan;
 use std::sync::OnceLock;
 
-/// A map run succeeded: exit 0, or exit 1 because some leg pieces stayed infeasible and were
-/// skipped — then the plan of the converged pieces must still have been written, and the
-/// message must name the skipped pieces (the embedded mission currently has such pieces; see
-/// the README's "Known limits").
+/// A map run succeeded: exit 0, every leg piece in the plan (the embedded mission is feasible
+/// in the embedded facility).
 fn assert_mapped(r: &crate::util::Run) {
-    match r.code {
-        0 => {}
-        1 => assert!(
-            r.stderr.contains("leg pieces skipped") && r.stderr.contains("plan written to"),
-            "exit 1 without a written plan:\n{}\n{}",
-            r.stdout,
-            r.stderr
-        ),
-        c => panic!("map exited {c}:\n{}\n{}", r.stdout, r.stderr),
-    }
+    assert_eq!(
+        r.code, 0,
+        "map exited {}:\n{}\n{}",
+        r.code, r.stdout, r.stderr
+    );
 }
 
 /// The default run, done once and shared: (dir, plan bytes, stdout).
@@ -41,7 +34,10 @@ fn default_run_writes_a_plan_that_verifies() {
     assert!(stdout.contains("total:"), "{stdout}");
     let p = plan::read(bytes).unwrap();
     assert!(!p.legs.is_empty());
-    assert!(p.legs.iter().all(|l| l.record.status == "converged"));
+    assert!(p
+        .legs
+        .iter()
+        .all(|l| l.record.status == "converged" || l.record.status == "stalled"));
     assert!(p.run.contains_key("input.embedded.sha256"));
     // No temp file left.
     let names: Vec<String> = std::fs::read_dir(dir.path())
@@ -130,11 +126,12 @@ fn exported_oem_aem_map_like_the_embedded_mission() {
     assert_eq!(p.legs.len(), d.legs.len());
 }
 
-#[test]
-fn verify_fails_on_a_plan_beyond_the_limits_and_on_a_damaged_file() {
-    let (_, bytes, _) = default_run();
-    let dir = tempfile::tempdir().unwrap();
-    // Semantic corruption: re-encode the plan with one joint angle pushed past its limit.
+/// The default plan re-encoded with `mutate(leg, sample, joints)` applied to every sample
+/// (poses and joint points recomputed by FK).
+fn reencoded(
+    bytes: &[u8],
+    mutate: impl Fn(usize, usize, usize, &mut [gp12_kin::Joints; 2], &[gp12_kin::Gp12; 2]),
+) -> Vec<u8> {
     let p = plan::read(bytes).unwrap();
     let f = Facility::from_toml_str(&p.facility_toml, "plan").unwrap();
     let mut legs = Vec::new();
@@ -142,15 +139,14 @@ fn verify_fails_on_a_plan_beyond_the_limits_and_on_a_damaged_file() {
         let h = l.record.hemisphere;
         let robots = [f.robot(0, h), f.robot(1, h)];
         let t0 = l.samples[0].t();
+        let n = l.samples.len();
         let samples = l
             .samples
             .iter()
             .enumerate()
             .map(|(k, s)| {
                 let mut q = s.q;
-                if i == 0 && k == l.samples.len() / 2 {
-                    q[1][0] = robots[1].limits.upper[0] + 0.2;
-                }
+                mutate(i, k, n, &mut q, &robots);
                 let fk = |r: usize| gp12_kin::fk(&robots[r], &q[r]).unwrap();
                 plan::PlanSample {
                     t: s.t() - t0,
@@ -196,12 +192,52 @@ fn verify_fails_on_a_plan_beyond_the_limits_and_on_a_damaged_file() {
         ],
         legs,
     };
-    let (bad, _) = plan::encode(&input).unwrap();
+    plan::encode(&input).unwrap().0
+}
+
+#[test]
+fn verify_fails_on_a_plan_beyond_the_limits_and_on_a_damaged_file() {
+    let (_, bytes, _) = default_run();
+    let dir = tempfile::tempdir().unwrap();
+    // Semantic corruption: re-encode the plan with one joint angle pushed past its limit.
+    let bad = reencoded(bytes, |i, k, n, q, robots| {
+        if i == 0 && k == n / 2 {
+            q[1][0] = robots[1].limits.upper[0] + 0.2;
+        }
+    });
     std::fs::write(dir.path().join("bad.mcap"), &bad).unwrap();
     let v = run_in(dir.path(), &["verify", "bad.mcap"], "");
     assert_eq!(v.code, 1, "{}\n{}", v.stdout, v.stderr);
     assert!(v.stdout.contains("joint upper GP12_2"), "{}", v.stdout);
     assert!(v.stdout.contains("between samples"), "{}", v.stdout);
+    // A full turn of GP12_2's T axis from the middle of leg 0 on: every sample is in its limits
+    // and reaches the same pose, the interpolated speed stays below the limit; only the
+    // consistency of the step with the rates catches it.
+    let leg0 = &plan::read(bytes).unwrap().legs[0];
+    let mid = leg0.samples[leg0.samples.len() / 2].q[1][5];
+    let turn = if mid > 0.0 {
+        -std::f64::consts::TAU
+    } else {
+        std::f64::consts::TAU
+    };
+    let wrapped = reencoded(bytes, |i, k, n, q, _| {
+        if i == 0 && k >= n / 2 {
+            q[1][5] += turn;
+        }
+    });
+    std::fs::write(dir.path().join("wrapped.mcap"), &wrapped).unwrap();
+    let v = run_in(dir.path(), &["verify", "wrapped.mcap"], "");
+    assert_eq!(v.code, 1, "{}\n{}", v.stdout, v.stderr);
+    assert!(v.stdout.contains("joint step GP12_2 #5"), "{}", v.stdout);
+    assert_eq!(
+        v.stdout
+            .lines()
+            .filter(|l| l.contains("joint step"))
+            .count(),
+        1,
+        "{}",
+        v.stdout
+    );
     // Byte corruption.
     let mut damaged = bytes.clone();
     let mid = damaged.len() / 2;

@@ -295,6 +295,13 @@ pub enum ConstraintError {
 enum Backend {
     Analytic,
     Parry,
+    /// Closed form behind a bounding-sphere broad phase: a capsule pair whose spheres (centre
+    /// at the axis midpoint, radius half the axis plus the capsule radius) are farther apart
+    /// than the row's margin gets the sphere distance, a lower bound of the true distance, so
+    /// the row value is an upper bound that is already negative. Rows that could be violated
+    /// are computed exactly, so the set of violations and their values are those of
+    /// `Analytic`; only the values of clearly satisfied rows differ. For checks only.
+    Screened,
 }
 
 /// The per-sample constraint evaluator, set up once per facility, robot pair and model.
@@ -478,11 +485,24 @@ impl Constraints {
                 expected: self.rows,
             });
         }
-        let sd = |a: &Capsule, b: &Capsule| match backend {
+        // `margin`: the row is `margin − distance`; the screened backend needs it to know
+        // which pairs cannot be violated.
+        let sd = |a: &Capsule, b: &Capsule, margin: f64| match backend {
             Backend::Analytic => collision::signed_distance(a, b),
             // Prediction far beyond any room size: always answered.
             Backend::Parry => collision::signed_distance_parry(a, b, 1e3)
                 .unwrap_or_else(|| collision::signed_distance(a, b)),
+            Backend::Screened => {
+                let (ma, ra) = bounding_sphere(a);
+                let (mb, rb) = bounding_sphere(b);
+                let reach = ra + rb + margin;
+                let d2 = (ma - mb).norm_squared();
+                if reach > 0.0 && d2 > reach * reach {
+                    d2.sqrt() - ra - rb
+                } else {
+                    collision::signed_distance(a, b)
+                }
+            }
         };
         let mut k = 0;
         let mut push = |v: f64| {
@@ -530,7 +550,7 @@ impl Constraints {
             Some([c0, c1]) => {
                 for a in c0 {
                     for b in c1 {
-                        push(self.d_robot - sd(a, b));
+                        push(self.d_robot - sd(a, b, self.d_robot));
                     }
                 }
             }
@@ -563,8 +583,8 @@ impl Constraints {
             Some(cs) => {
                 for c in cs {
                     for s in c {
-                        push(self.d_distance - sd(s, &self.lamp_body));
-                        push(self.d_distance - sd(s, &self.lamp_stand));
+                        push(self.d_distance - sd(s, &self.lamp_body, self.d_distance));
+                        push(self.d_distance - sd(s, &self.lamp_stand, self.d_distance));
                     }
                 }
             }
@@ -649,8 +669,9 @@ impl Constraints {
     }
 
     /// [`Constraints::check`] with the closed-form capsule distances instead of parry's
-    /// (the two agree to 2e-5 m, tested in `constraints_geometry`): the verifier uses it for
-    /// the many states interpolated between plan samples at the controller rate.
+    /// (the two agree to 2e-5 m, tested in `constraints_geometry`) behind a bounding-sphere
+    /// broad phase that only skips pairs that cannot be violated: the verifier uses it for the
+    /// many states interpolated between plan samples at the controller rate.
     ///
     /// # Errors
     /// Kinematic errors (non-finite input).
@@ -661,7 +682,7 @@ impl Constraints {
         qdot: [&Joints; 2],
         out: &mut Vec<Violation>,
     ) -> Result<(), ConstraintError> {
-        self.check_with(robots, q, qdot, out, Backend::Analytic)
+        self.check_with(robots, q, qdot, out, Backend::Screened)
     }
 
     fn check_with(
@@ -722,6 +743,13 @@ impl Constraints {
     ) -> Result<(), ConstraintError> {
         self.values(robots, out, Backend::Parry)
     }
+}
+
+/// Bounding sphere of a capsule: centre at the axis midpoint, radius half the axis length
+/// plus the capsule radius (every point of the capsule is inside it).
+fn bounding_sphere(c: &Capsule) -> (Point3<f64>, f64) {
+    let m = nalgebra::center(&c.a, &c.b);
+    (m, 0.5 * (c.b - c.a).norm() + c.radius)
 }
 
 /// Reach margin of a physical robot state, from its joint points: `max(d − d_max, d_min − d)`

@@ -440,6 +440,10 @@ impl<'a> MapperCore<'a> {
                     },
                 )
                 .map_err(err)?;
+                let mut sol = sol;
+                if let Some(prev) = &previous[r] {
+                    keep_turn(&mut sol.q, prev);
+                }
                 let j = jacobian(robot, &sol.q).map_err(err)?;
                 let vel = fast_ivk(robot, &sol.q, &j, tw).map_err(err)?;
                 let f = fk(robot, &sol.q).map_err(err)?;
@@ -463,6 +467,22 @@ impl<'a> MapperCore<'a> {
             });
         }
         Ok(())
+    }
+}
+
+/// Keeps the R and T axes (joints 4 and 6, whose ranges exceed a full turn) on the turn
+/// nearest the previous sample. Continuous IK picks an in-limit turn; when the trajectory runs
+/// into a limit that choice jumps by 2π between samples, which the joint-limit rows would not
+/// see and the robot would fly as a full turn of the wrist. Kept on its turn, the joint shows
+/// the overrun as a joint-limit violation, continuous in x, that the optimiser can steer away
+/// from and the verifier rejects.
+fn keep_turn(q: &mut gp12_kin::Joints, previous: &gp12_kin::Joints) {
+    use core::f64::consts::TAU;
+    for j in [3, 5] {
+        let turns = ((previous[j] - q[j]) / TAU).round();
+        if turns != 0.0 {
+            q[j] += turns * TAU;
+        }
     }
 }
 

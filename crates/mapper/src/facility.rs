@@ -26,6 +26,10 @@ pub use crate::camera::CameraModel;
 use crate::eval::X;
 use crate::leg::Hemisphere;
 
+/// Elevation of the default lamp beam below the horizontal, degrees (negative: shining down).
+/// See the `[lamp]` assumption in [`Facility::to_toml`].
+const LAMP_ELEVATION_DEG: f64 = -25.0;
+
 /// One robot of the facility: base pose, joint and speed limits, collision capsules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -466,8 +470,12 @@ impl Facility {
                 north_y: -1.75,
             },
             lamp: Lamp {
-                position_m: [1.55, -1.50, 1.0],
-                beam: [0.0, 1.0, 0.0],
+                position_m: [1.475, -1.50, 1.775],
+                beam: [
+                    0.0,
+                    LAMP_ELEVATION_DEG.to_radians().cos(),
+                    LAMP_ELEVATION_DEG.to_radians().sin(),
+                ],
                 body_radius_m: 0.15,
                 body_length_m: 0.20,
                 stand_radius_m: 0.25,
@@ -854,9 +862,13 @@ fn comment_for(table: &str, key: &str) -> Option<&'static str> {
         }
         ("room", "") => "Table 2.5: room boundaries (usable height 2.12 m per the table).",
         ("lamp", "") => {
-            "Assumption: lamp on a tripod near the north wall, 0.56 m in front of GP12_2\n\
-             (towards GP12_1), beaming horizontally south across the space between the robots;\n\
-             x3 = 0.6 puts the target straight in front of GP12_2."
+            "Assumption: lamp on a tall tripod near the north wall, 0.64 m in front of GP12_2\n\
+             (towards GP12_1), 1.775 m high, beaming south and 25 deg down (thesis sec. 2.3.3\n\
+             names azimuth and elevation as lamp parameters). A horizontal beam makes the mock-up\n\
+             pole (on the J6 axis) near-vertical at phase ~90 deg, which needs GP12_2's B axis\n\
+             beyond its +-90 deg range in one hemisphere; this pose was found by a search over\n\
+             lamp position and elevation (crates/mapper/examples/lamp_search.rs) so that every\n\
+             piece of the embedded mission is feasible."
         }
         ("lamp", "beam") => {
             "Unit direction the light travels; the Sun seen by the target is -beam."

@@ -38,7 +38,7 @@ use crate::sqp::{
     self, Bounds, EvalError, Problem, SettingsError, SqpReport, SqpSettings, SqpStatus,
 };
 
-/// Multistart over x₁ (and x₃).
+/// Multistart over x₁ (and x₃), and the grid-seeded rescue starts.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Multistart {
     /// Number of x₁ starts: the initial guess x₁⁰ and `x1_starts − 1` more at
@@ -46,6 +46,18 @@ pub struct Multistart {
     pub x1_starts: usize,
     /// x₃ starting values (default `[0.5]`, the thesis' x₃⁰).
     pub x3_starts: Vec<f64>,
+    /// Rescue starts: when no start above ends feasible, the SQP is run again from the
+    /// `rescue_seeds` best points of a coarse grid (see [`GridSeeds`]); 0 disables it.
+    /// Default 2.
+    #[serde(default = "default_rescue_seeds")]
+    pub rescue_seeds: usize,
+    /// The grid the rescue seeds come from.
+    #[serde(default)]
+    pub rescue_grid: GridSeeds,
+}
+
+fn default_rescue_seeds() -> usize {
+    2
 }
 
 impl Default for Multistart {
@@ -53,6 +65,34 @@ impl Default for Multistart {
         Multistart {
             x1_starts: 1,
             x3_starts: vec![0.5],
+            rescue_seeds: default_rescue_seeds(),
+            rescue_grid: GridSeeds::default(),
+        }
+    }
+}
+
+/// A coarse grid over (x₁, x₃) at x₂ = 0, evaluated on a few samples of the leg, that seeds
+/// the SQP when the thesis' initial guess ends infeasible (the SQP is local: a start in the
+/// wrong basin of the joint-limit constraints stays there). Points are ranked by their largest
+/// constraint value, then by cost; seeds are taken best first, each at least two x₁ cells away
+/// from the seeds already taken, so that they explore different basins.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSeeds {
+    /// x₁ cells over the full turn (default 36: 10°).
+    pub x1_cells: usize,
+    /// x₃ values over its bounds, ends included (default 9).
+    pub x3_cells: usize,
+    /// Samples of the leg the grid is evaluated on, boundaries kept (default 12).
+    pub samples: usize,
+}
+
+impl Default for GridSeeds {
+    fn default() -> Self {
+        GridSeeds {
+            x1_cells: 36,
+            x3_cells: 9,
+            samples: 12,
         }
     }
 }
@@ -117,6 +157,10 @@ impl SolveSettings {
         }
         if self.multistart.x3_starts.iter().any(|v| !v.is_finite()) {
             return Err(SolveSettingsError::Field("multistart.x3_starts"));
+        }
+        let g = &self.multistart.rescue_grid;
+        if self.multistart.rescue_seeds > 0 && (g.x1_cells < 3 || g.x3_cells < 2 || g.samples < 2) {
+            return Err(SolveSettingsError::Field("multistart.rescue_grid"));
         }
         if matches!(self.threads, Some(0)) {
             return Err(SolveSettingsError::Field("threads"));
@@ -408,6 +452,94 @@ fn sqp_err(e: sqp::SqpError) -> String {
     e.to_string()
 }
 
+/// Whether `a` is a better SQP result than `b`: feasible beats infeasible, then converged beats
+/// stalled, then the lower cost (feasible) or the lower violation (infeasible). Ties keep `b`.
+fn better(a: &SqpReport, b: &SqpReport, tol: f64) -> bool {
+    let key = |r: &SqpReport| -> (u8, f64) {
+        match (r.max_constraint <= tol, r.status) {
+            (true, SqpStatus::Converged) => (0, r.cost),
+            (true, _) => (1, r.cost),
+            (false, _) => (2, r.max_constraint),
+        }
+    };
+    let (ka, kb) = (key(a), key(b));
+    ka.0 < kb.0 || (ka.0 == kb.0 && ka.1 < kb.1)
+}
+
+/// The rescue seeds of [`GridSeeds`] and the number of leg evaluations spent on the grid.
+/// Deterministic for any thread count: every grid point is evaluated independently and the
+/// ranking breaks ties by grid index.
+fn grid_seeds(
+    core: &MapperCore<'_>,
+    cons: &Constraints,
+    cost: &CostSettings,
+    ms: &Multistart,
+) -> (Vec<X>, usize) {
+    let g = ms.rescue_grid;
+    let f = core.facility();
+    let n = core.leg().samples.len();
+    let idx = downsample_indices(n, g.samples);
+    let rows = cons.rows_per_sample();
+    let [lo, hi] = f.bounds.x3;
+    let x1_0 = f.bounds.x1_rad[0];
+    let points: Vec<X> = (0..g.x1_cells)
+        .flat_map(|i| (0..g.x3_cells).map(move |k| (i, k)))
+        .map(|(i, k)| {
+            let x1 = x1_0 + core::f64::consts::TAU * i as f64 / g.x1_cells as f64;
+            let x3 = lo + (hi - lo) * k as f64 / (g.x3_cells - 1) as f64;
+            [f.bounds.wrap_x1(x1), 0.0, x3]
+        })
+        .collect();
+    let scores: Vec<(f64, f64)> = points
+        .par_iter()
+        .map(|x| {
+            let mut eval = LegEval::default();
+            if core.evaluate(x, idx.as_deref(), &mut eval).is_err() {
+                return (f64::INFINITY, f64::INFINITY);
+            }
+            let mut c = vec![0.0; rows * eval.samples.len()];
+            if cons.leg_values(&eval, &mut c).is_err() {
+                return (f64::INFINITY, f64::INFINITY);
+            }
+            let worst = c.iter().fold(f64::NEG_INFINITY, |m, &v| {
+                if v.is_nan() {
+                    f64::INFINITY
+                } else {
+                    m.max(v)
+                }
+            });
+            let j = leg_cost(&eval, cost);
+            (
+                worst.max(0.0),
+                if j.is_finite() { j } else { f64::INFINITY },
+            )
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        scores[a]
+            .0
+            .total_cmp(&scores[b].0)
+            .then(scores[a].1.total_cmp(&scores[b].1))
+            .then(a.cmp(&b))
+    });
+    let mut taken: Vec<usize> = Vec::new();
+    for &p in &order {
+        if taken.len() == ms.rescue_seeds || !scores[p].0.is_finite() {
+            break;
+        }
+        let cell = p / g.x3_cells;
+        let far = taken.iter().all(|&q| {
+            let d = (cell as isize - (q / g.x3_cells) as isize).unsigned_abs();
+            d.min(g.x1_cells - d) >= 2
+        });
+        if far {
+            taken.push(p);
+        }
+    }
+    (taken.into_iter().map(|p| points[p]).collect(), points.len())
+}
+
 /// Solves one (sub-)leg without splitting.
 ///
 /// # Returns
@@ -451,6 +583,22 @@ pub fn solve_one(
     let mut iterations: usize = reports.iter().map(|r| r.iterations).sum();
     let mut evaluations: usize = reports.iter().map(|r| r.evaluations).sum();
     let mut report: SqpReport = reports[best].clone();
+    if ms.rescue_seeds > 0 && report.max_constraint > tol {
+        let (seeds, grid_evals) = grid_seeds(&core, &cons, &settings.cost, ms);
+        evaluations += grid_evals;
+        if !seeds.is_empty() {
+            match sqp::multistart(make, &seeds, &settings.sqp) {
+                Ok((b, rescue)) => {
+                    iterations += rescue.iter().map(|r| r.iterations).sum::<usize>();
+                    evaluations += rescue.iter().map(|r| r.evaluations).sum::<usize>();
+                    if better(&rescue[b], &report, tol) {
+                        report = rescue[b].clone();
+                    }
+                }
+                Err(e) => return failed(leg, label, parent, depth, sqp_err(e), start),
+            }
+        }
+    }
     let mut solved_samples = idx.map_or(n, <[usize]>::len);
     let mut resolved = false;
     let mut check = full_check(&core, &cons, &settings.cost, &report.x);

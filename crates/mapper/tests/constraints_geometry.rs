@@ -311,3 +311,52 @@ fn check_state_agrees_with_the_optimiser_rows() {
         }
     }
 }
+
+#[test]
+fn screened_check_between_finds_exactly_the_closed_form_violations() {
+    // The verifier's broad phase must never hide a violation nor change a violated value:
+    // on random states (many with the robots, lamp or walls in contact) the violations of
+    // `check_between` are the positive rows of the closed-form `sample_values`, values equal.
+    let f = Facility::raffaello();
+    let rb = robots(&f);
+    let c = Constraints::new(&f, &rb, CollisionModel::Capsules).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut compared = 0;
+    for _ in 0..2000 {
+        let q: [[f64; 6]; 2] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| rng.gen_range(rb[i].limits.lower[j]..rb[i].limits.upper[j]))
+        });
+        let qd: [[f64; 6]; 2] =
+            std::array::from_fn(|_| std::array::from_fn(|_| rng.gen_range(-4.0..4.0)));
+        let p: [[Point3<f64>; 7]; 2] =
+            std::array::from_fn(|i| gp12_kin::fk(&rb[i], &q[i]).unwrap().points);
+        let st = |i: usize| RobotState {
+            q: &q[i],
+            qdot: &qd[i],
+            reach_margin: -1.0,
+            points: &p[i],
+        };
+        let mut full = vec![0.0; c.rows_per_sample()];
+        c.sample_values([st(0), st(1)], &mut full).unwrap();
+        let mut out = Vec::new();
+        c.check_between(&rb, [&q[0], &q[1]], [&qd[0], &qd[1]], &mut out)
+            .unwrap();
+        let got: Vec<(usize, f64)> = out
+            .iter()
+            .filter(|v| !matches!(v.family, Family::Reach { .. }))
+            .map(|v| (v.row, v.value))
+            .collect();
+        let want: Vec<(usize, f64)> = full
+            .iter()
+            .enumerate()
+            .filter(|(r, v)| {
+                **v > 0.0 && !matches!(family_of(c.model(), *r), Some((Family::Reach { .. }, _)))
+            })
+            .map(|(r, v)| (r, *v))
+            .collect();
+        assert_eq!(got, want);
+        compared += want.len();
+    }
+    // The states do exercise the collision rows.
+    assert!(compared > 2000, "{compared}");
+}

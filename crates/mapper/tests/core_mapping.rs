@@ -37,7 +37,10 @@ fn log_small(r: &Matrix3<f64>) -> Vector3<f64> {
 
 #[test]
 fn hand_computed_poses() {
-    let f = Facility::raffaello();
+    // A horizontal beam along +y from (1.55, −1.5, 1.0), so the poses can be worked by hand.
+    let mut f = Facility::raffaello();
+    f.lamp.position_m = [1.55, -1.5, 1.0];
+    f.lamp.beam = [0.0, 1.0, 0.0];
     // Sun already along −beam = (0, −1, 0): R_F/S = I.
     let mut spec = CircularLeg {
         sun_s: Vector3::new(0.0, -1.0, 0.0),

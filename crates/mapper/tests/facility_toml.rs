@@ -98,8 +98,8 @@ fn invalid_values_are_named() {
     let text = Facility::raffaello().to_toml();
     let cases = [
         (
-            "beam = [0.0, 1.0, 0.0]",
-            "beam = [0.0, 1.1, 0.0]",
+            "beam = [0.0, 0.9063077870366499, -0.42261826174069944]",
+            "beam = [0.0, 1.0, -0.42261826174069944]",
             "lamp.beam",
             "beam",
         ),

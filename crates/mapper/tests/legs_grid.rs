@@ -43,6 +43,7 @@ fn sqp_is_no_worse_than_a_dense_grid() {
         multistart: Multistart {
             x1_starts: 4,
             x3_starts: vec![0.35, 0.65],
+            ..Multistart::default()
         },
         ..SolveSettings::default()
     };

@@ -137,6 +137,7 @@ fn results_are_bit_identical_for_one_and_two_threads() {
             multistart: mapper::legs::Multistart {
                 x1_starts: 2,
                 x3_starts: vec![0.5],
+                ..mapper::legs::Multistart::default()
             },
             ..SolveSettings::default()
         };
@@ -153,4 +154,45 @@ fn results_are_bit_identical_for_one_and_two_threads() {
         assert_eq!((p.iterations, p.evaluations), (q.iterations, q.evaluations));
         assert_eq!(p.eval, q.eval);
     }
+}
+
+#[test]
+fn rescue_seeds_never_worsen_a_leg_and_rescue_some() {
+    // The grid-seeded rescue only replaces the thesis start's result by a better one. On the
+    // embedded mission, whole legs 3, 9 and 10 end infeasible (or at the iteration limit)
+    // from the thesis start alone and converge from a grid seed.
+    let legs = mission_legs();
+    let f = Facility::raffaello();
+    let no_rescue = SolveSettings {
+        multistart: mapper::legs::Multistart {
+            rescue_seeds: 0,
+            ..Default::default()
+        },
+        ..SolveSettings::default()
+    };
+    let with = SolveSettings::default();
+    let rank = |o: &LegOutcome| match o.status {
+        LegStatus::Converged => 0,
+        LegStatus::Stalled => 1,
+        _ => 2,
+    };
+    let mut rescued = Vec::new();
+    for leg in &legs {
+        let a = mapper::legs::solve_one(&f, leg, &no_rescue, "a".into(), None, 0);
+        let b = mapper::legs::solve_one(&f, leg, &with, "b".into(), None, 0);
+        assert!(
+            rank(&b) <= rank(&a),
+            "leg {}: {:?} → {:?}",
+            leg.id,
+            a.status,
+            b.status
+        );
+        if rank(&b) < 2 {
+            assert_eq!(recheck(&f, &b), 0, "leg {}: infeasible x returned", leg.id);
+        }
+        if rank(&b) < rank(&a) {
+            rescued.push(leg.id);
+        }
+    }
+    assert!(rescued.len() >= 2, "rescued legs: {rescued:?}");
 }

@@ -3,7 +3,10 @@
 //!
 //! Leg pieces that stay infeasible after the slicer are skipped (thesis sec. 2.3.3): they are
 //! reported (table, `--json`, the run metadata `legs.skipped`) and left out of the plan, and the
-//! command exits 1 naming them. The plan of the converged pieces is written only if every one
+//! command exits 1 naming them. A piece whose SQP stalled at a point feasible on every original
+//! sample (trust region collapsed before the KKT test was met, typically at a kink of a
+//! distance constraint) is kept: the robots can fly it, only its optimality is unproven; the
+//! table and the log say so. The plan of these pieces is written only if every one
 //! of its samples, and the motion between them at the controller rate, verifies; a plan that
 //! fails verification is never written to `--out` (with `--keep-rejected` it is written next to
 //! it as `OUT.rejected.mcap` for inspection).
@@ -63,6 +66,15 @@ pub(crate) struct MapRun {
     pub(crate) outcomes: Vec<LegOutcome>,
     /// The plan input built from them.
     pub(crate) input: PlanInput,
+}
+
+/// Whether a piece goes into the plan: converged, or stalled at a point feasible on every
+/// original sample (`legs::solve_one` demotes a stalled point that violates anything to
+/// infeasible; the check here does not rely on it).
+fn planned(o: &LegOutcome) -> bool {
+    !o.eval.samples.is_empty()
+        && matches!(o.status, LegStatus::Converged | LegStatus::Stalled)
+        && o.max_constraint <= 0.0
 }
 
 fn status_str(s: &LegStatus) -> String {
@@ -140,7 +152,7 @@ pub(crate) fn solve(
     let f = &config.facility;
     let mut plan_legs = Vec::with_capacity(outcomes.len());
     for (id, o) in outcomes.iter().enumerate() {
-        if o.eval.samples.is_empty() || o.status != LegStatus::Converged {
+        if !planned(o) {
             // Thesis sec. 2.3.3: a piece still infeasible after the slicer is skipped. It never
             // reaches the robots; it is reported in the table, the JSON and the run metadata.
             tracing::warn!(
@@ -149,6 +161,12 @@ pub(crate) fn solve(
                 status_str(&o.status)
             );
             continue;
+        }
+        if o.status == LegStatus::Stalled {
+            tracing::warn!(
+                "leg {}: the SQP stalled at a feasible point (KKT test not met); kept in the plan",
+                o.label
+            );
         }
         let report = mapper::validation::validate_leg(f, &o.leg, &o.eval);
         let mut validation = BTreeMap::new();
@@ -206,7 +224,7 @@ pub(crate) fn solve(
     run.insert("solver.settings".into(), serde_json::to_string(&settings)?);
     let skipped: Vec<String> = outcomes
         .iter()
-        .filter(|o| o.eval.samples.is_empty() || o.status != LegStatus::Converged)
+        .filter(|o| !planned(o))
         .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
         .collect();
     run.insert("legs.skipped".into(), skipped.join(", "));
@@ -327,11 +345,11 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     let bad_legs: Vec<String> = run
         .outcomes
         .iter()
-        .filter(|o| o.status != LegStatus::Converged)
+        .filter(|o| !planned(o))
         .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
         .collect();
-    // The plan holds the converged pieces only; it is written when they all verify. Skipped
-    // (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
+    // The plan holds the converged and feasible-stalled pieces; it is written when they all
+    // verify. Skipped (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
     let verified = report.violations.is_empty() && !run.input.legs.is_empty();
     let ok = verified && bad_legs.is_empty();
     let written = if verified {
@@ -384,14 +402,14 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         let mut why = Vec::new();
         if !bad_legs.is_empty() {
             why.push(format!(
-                "{} of {} leg pieces skipped (not converged, left out of the plan): {}",
+                "{} of {} leg pieces skipped (infeasible, left out of the plan): {}",
                 bad_legs.len(),
                 run.outcomes.len(),
                 bad_legs.join(", ")
             ));
         }
         if run.input.legs.is_empty() {
-            why.push("no leg converged".into());
+            why.push("no leg piece is feasible".into());
         }
         if let Some(v) = report.violations.first() {
             why.push(format!(

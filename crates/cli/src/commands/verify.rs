@@ -1,7 +1,11 @@
 //! `raffaello-map verify PLAN.mcap`: re-check every sample of both robots, and the motion
 //! between samples interpolated at the controller rate (cubic Hermite on q, q̇), against joint
 //! limits, speed limits, reach, floor/ceiling/walls, robot–robot and lamp constraints
-//! ([`mapper::constraints::check_state`], parry distances, no screening).
+//! ([`mapper::constraints::check_state`], parry distances, no screening), plus the
+//! consistency of each step: the joint change between two samples must match the trapezoid of
+//! their rates within [`STEP_TOLERANCE_RAD`]. That catches a joint that jumps (a full turn of
+//! the R or T axis, a branch flip) where the rates say it should not move, which the Hermite
+//! interpolation alone would fly as a slow full turn within the speed limit.
 
 use crate::cli::VerifyArgs;
 use crate::config::load_facility;
@@ -36,6 +40,38 @@ pub(crate) struct VerifyReport {
     pub(crate) violations: Vec<ViolationRow>,
     /// States checked (samples + interpolated).
     pub(crate) states: usize,
+}
+
+/// Largest accepted `|Δq − h (q̇ₖ + q̇ₖ₊₁)/2|` between consecutive samples, rad. A consistent
+/// plan is far below it: the trapezoid error of a smooth joint path, plus the first-order rate
+/// estimates at leg ends (about 1e-3 rad/s over 1.5 s), is below 1e-3 rad on the embedded
+/// mission; a wrap is 2π.
+pub(crate) const STEP_TOLERANCE_RAD: f64 = 0.02;
+
+/// The `joint step` rows of the interval from sample `a` to `b` (`h` seconds).
+fn step_rows(
+    leg: usize,
+    t: f64,
+    h: f64,
+    a: &mapper::plan::ReadSample,
+    b: &mapper::plan::ReadSample,
+) -> Vec<ViolationRow> {
+    let mut out = Vec::new();
+    for r in 0..2 {
+        for j in 0..6 {
+            let residual = (b.q[r][j] - a.q[r][j]) - 0.5 * h * (a.qdot[r][j] + b.qdot[r][j]);
+            if residual.is_nan() || residual.abs() > STEP_TOLERANCE_RAD {
+                out.push(ViolationRow {
+                    leg,
+                    t,
+                    between_samples: true,
+                    constraint: format!("joint step GP12_{} #{j}", r + 1),
+                    value: residual.abs() - STEP_TOLERANCE_RAD,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// Cubic Hermite interpolation of (q, q̇) between two samples at fraction `s` of `h` seconds.
@@ -117,6 +153,7 @@ pub(crate) fn verify_plan(
                 if let Some(b) = s.get(k + 1) {
                     let (t0, t1) = (a.t(), b.t());
                     let span = t1 - t0;
+                    found.extend(step_rows(id, t0, span, a, b));
                     let mut j = 1;
                     while t0 + j as f64 * dt < t1 - 1e-9 {
                         let frac = j as f64 * dt / span;
