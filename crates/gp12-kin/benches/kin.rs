@@ -163,7 +163,9 @@ fn run<M: Measurement>(c: &mut Criterion<M>, group: &str) {
                     if $i == N {
                         $i = 0;
                     }
-                    black_box($body)
+                    // std's black_box, returning (): criterion 0.5's own `black_box` on
+                    // the returned value is a byte-wise volatile read (240 loads for `Fk`).
+                    let _ = black_box($body);
                 })
             });
         }};

@@ -18,10 +18,10 @@
 
 use core::f64::consts::{PI, TAU};
 
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use nalgebra::{Isometry3, Vector3};
 
-use crate::chain::{isometry_finite, joints_finite, model_finite, post_ry, Cols};
-use crate::fastmath::{atan2, round, sin_cos};
+use crate::chain::{all_finite, joints_finite, qmul, quat_cols, quat_of, quat_rotate, Quat};
+use crate::fastmath::{atan2, atan2x2, ceil, floor, round, sin_cos};
 use crate::{
     Branch, Gp12, Ik, IkRequest, IkSolutions, Joints, KinError, Limits, Singularity, MAX_SOLUTIONS,
 };
@@ -80,16 +80,12 @@ impl C {
             self.re.hypot(self.im)
         }
     }
-    #[inline(always)]
-    fn arg(self) -> f64 {
-        atan2(self.im, self.re)
-    }
 }
 
 /// Derived constants of the arm (computed per call: a handful of flops).
 #[derive(Clone, Copy, Debug)]
 struct Geom {
-    l1: Vector3<f64>,
+    l1: [f64; 3],
     l2x: f64,
     l2z: f64,
     u: C,
@@ -125,7 +121,7 @@ impl Geom {
             (u.im * cf.re - u.re * cf.im) / (a * c),
         );
         Ok(Self {
-            l1: Vector3::new(l1[0], l1[1], l1[2]),
+            l1: *l1,
             l2x: l2[0],
             l2z: l2[2],
             u,
@@ -138,22 +134,54 @@ impl Geom {
             d_min: (a - c).abs(),
         })
     }
-    /// The geometry of `links`; the datasheet links (the common case) are derived once.
+    /// The geometry of `links`; the datasheet links (the common case) are derived once, and
+    /// being equal to [`LINKS`](crate::LINKS) they are known to be finite. Other links are
+    /// checked for NaN/∞ here.
     #[inline]
     fn of(links: &[[f64; 3]; 6]) -> Result<Self, KinError> {
-        static DATASHEET: std::sync::OnceLock<Result<Geom, KinError>> = std::sync::OnceLock::new();
-        if *links == crate::LINKS {
-            *DATASHEET.get_or_init(|| Geom::new(&crate::LINKS))
+        // Bitwise comparison (one XOR/OR reduction, no float compares).
+        let diff = links
+            .as_flattened()
+            .iter()
+            .zip(crate::LINKS.as_flattened())
+            .fold(0u64, |acc, (a, b)| acc | (a.to_bits() ^ b.to_bits()));
+        if diff == 0 {
+            Ok(DATASHEET_GEOM)
+        } else if !all_finite(links.as_flattened()) {
+            Err(KinError::NonFiniteInput)
         } else {
             Self::new(links)
         }
     }
 }
 
+/// `Geom::new(&LINKS)`, written out (the unit test `datasheet_geom_is_derived` checks every
+/// bit against the derivation).
+const DATASHEET_GEOM: Geom = Geom {
+    l1: [0.0, 0.0, 0.15],
+    l2x: 0.155,
+    l2z: 0.3,
+    u: C { re: 0.614, im: 0.0 },
+    cf: C { re: 0.2, im: 0.64 },
+    e_mw: C {
+        re: 0.2982749931359468,
+        im: 0.9544799780350296,
+    },
+    l6x: 0.1,
+    a2_c2: 0.8265960000000001,
+    inv_2ac: 1.2144747277522263,
+    d_max: 1.2845221845696084,
+    d_min: 0.05652218456960845,
+};
+
 /// Result of the θ1 step for one arm branch.
 #[derive(Clone, Copy, Debug)]
 struct ArmPlane {
-    q1: f64,
+    /// θ1 at the shoulder singularity (else see `q1_args`).
+    q1_hold: f64,
+    /// `(y, x)` with θ1 = atan2(y, x) off the shoulder singularity (deferred, so that the
+    /// continuous branch can pair it with θ5 in one packed `atan2`).
+    q1_args: (f64, f64),
     c1: f64,
     s1: f64,
     /// `WC − J2` in the arm plane, as `z + i·x`.
@@ -165,8 +193,8 @@ struct ArmPlane {
 }
 
 #[inline]
-fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane {
-    let w = wc - g.l1;
+fn arm_plane(g: &Geom, wc: &[f64; 3], back: bool, q1_hold: f64) -> ArmPlane {
+    let w = Vector3::new(wc[0] - g.l1[0], wc[1] - g.l1[1], wc[2] - g.l1[2]);
     let rho = C::new(w.x, w.y).norm();
     let (q1, c1, s1, r, shoulder) = if rho < SHOULDER_SINGULAR_TOL {
         let q1 = if back { wrap(q1_hold + PI) } else { q1_hold };
@@ -175,20 +203,17 @@ fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane 
     } else {
         let inv = if back { -1.0 / rho } else { 1.0 / rho };
         let (c1, s1) = (w.x * inv, w.y * inv);
-        let q1 = if back {
-            atan2(-w.y, -w.x)
-        } else {
-            atan2(w.y, w.x)
-        };
-        (q1, c1, s1, if back { -rho } else { rho }, false)
+        (0.0, c1, s1, if back { -rho } else { rho }, false)
     };
+    let q1_args = if back { (-w.y, -w.x) } else { (w.y, w.x) };
     let p = C::new(w.z - g.l2z, r - g.l2x);
     let d = p.norm();
     let d2 = p.re * p.re + p.im * p.im;
     let k = (d2 - g.a2_c2) * g.inv_2ac;
     let margin = (d - g.d_max).max(g.d_min - d);
     ArmPlane {
-        q1,
+        q1_hold: q1,
+        q1_args,
         c1,
         s1,
         p,
@@ -199,6 +224,14 @@ fn arm_plane(g: &Geom, wc: &Vector3<f64>, back: bool, q1_hold: f64) -> ArmPlane 
 }
 
 impl ArmPlane {
+    #[inline]
+    fn q1(&self) -> f64 {
+        if self.shoulder {
+            self.q1_hold
+        } else {
+            atan2(self.q1_args.0, self.q1_args.1)
+        }
+    }
     fn exact(&self) -> bool {
         self.k.abs() <= 1.0 + REACH_K_TOL
     }
@@ -209,8 +242,11 @@ impl ArmPlane {
 struct Elbow {
     q2: f64,
     q3: f64,
-    /// `e^{i(θ2 − θ3)}`.
+    /// `scale · e^{i(θ2 − θ3)}`.
     e_phi: C,
+    /// `|e_phi|` > 0: the wrist matrix is built with it (every entry scaled alike, which
+    /// `atan2` ignores), so no division is needed on the way.
+    scale: f64,
     /// True when the elbow is stretched or folded (elbow-up = elbow-down).
     straight: bool,
 }
@@ -227,72 +263,154 @@ fn elbow(g: &Geom, arm: &ArmPlane, up: bool) -> Elbow {
     let e_t3 = e_t3w.mul(g.e_mw);
     let dd = g.u.add(g.cf.mul(e_t3.conj()));
     let w = arm.p.mul(dd.conj());
-    let n = w.norm();
-    let e_t2 = if n > 0.0 && n.is_finite() {
-        let inv = 1.0 / n;
-        C::new(w.re * inv, w.im * inv)
+    // e^{iθ2} = w / |w|; the normalisation is deferred (see `Elbow::scale`), and the choice
+    // of w does not wait for the square root.
+    let n2 = w.re * w.re + w.im * w.im;
+    let (w, n) = if n2 > 1e-300 && n2 < 1e300 {
+        (w, n2.sqrt())
     } else {
-        C::new(1.0, 0.0)
+        elbow_extreme(w)
     };
+    let (q2, q3) = atan2x2(w.im, w.re, e_t3.im, e_t3.re);
     Elbow {
-        q2: e_t2.arg(),
-        q3: e_t3.arg(),
-        e_phi: e_t2.mul(e_t3.conj()),
+        q2,
+        q3,
+        e_phi: w.mul(e_t3.conj()),
+        scale: n,
         straight: sq == 0.0,
     }
 }
 
-/// `M = R_B/J3ᵀ R_B/J6 R_J5/J6` as rows.
-#[inline]
-fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    let r1: Cols = [
-        Vector3::new(arm.c1, arm.s1, 0.0),
-        Vector3::new(-arm.s1, arm.c1, 0.0),
-        Vector3::z(),
-    ];
-    let r3 = post_ry(&r1, el.e_phi.re, el.e_phi.im);
-    let cols = [
-        r.column(2).into_owned(),
-        -r.column(1).into_owned(),
-        r.column(0).into_owned(),
-    ];
-    let mut m = [[0.0; 3]; 3];
-    for (i, row) in m.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = r3[i].dot(&cols[j]);
-        }
+/// `(w, |w|)` for a `w` whose squared norm over- or underflows: `(w/|w|, 1)` by `hypot`, or
+/// `((1, 0), 1)` for w = 0 or non-finite.
+#[cold]
+#[inline(never)]
+fn elbow_extreme(w: C) -> (C, f64) {
+    let n = w.re.hypot(w.im);
+    if n > 0.0 && n.is_finite() {
+        (C::new(w.re / n, w.im / n), 1.0)
+    } else {
+        (C::new(1.0, 0.0), 1.0)
     }
-    m
+}
+
+/// `M = R_B/J3ᵀ R_B/J6 R_J5/J6` as rows; `r` holds the columns of `R_B/J6`.
+///
+/// `R_B/J3 = R_z(θ1) R_y(φ)` has the columns `[cφ h, (−s1, c1, 0), sφ h] + [−sφ, 0, cφ] e_z`
+/// with `h = (c1, s1, 0)`, so with the columns `X, Y, Z` of `R_B/J6 R_J5/J6` (= `r2, −r1,
+/// r0`), `M0j = cφ (h·Cj) − sφ Cjz`, `M1j = −s1 Cjx + c1 Cjy`, `M2j = sφ (h·Cj) + cφ Cjz`.
+/// Only the first row and column are needed off the wrist singularity; the rest is filled
+/// in by [`wrist`] when it is.
+#[derive(Clone, Copy, Debug)]
+struct WristM {
+    m00: f64,
+    m01: f64,
+    m02: f64,
+    m10: f64,
+    m20: f64,
+    /// `(c1, s1, cφ, sφ)` (the last two scaled) for the lazy entries.
+    cs: [f64; 4],
+    /// The common scale of the entries ([`Elbow::scale`]).
+    scale: f64,
+}
+
+#[inline(always)]
+fn wrist_matrix(arm: &ArmPlane, el: &Elbow, r: &[[f64; 3]; 3]) -> WristM {
+    let (c1, s1) = (arm.c1, arm.s1);
+    let (cp, sp) = (el.e_phi.re, el.e_phi.im);
+    let col = |j: usize| match j {
+        0 => r[2],
+        1 => [-r[1][0], -r[1][1], -r[1][2]],
+        _ => r[0],
+    };
+    let (c0, c1v, c2v) = (col(0), col(1), col(2));
+    // Rows of R_B/J3ᵀ (its columns), then three-term dot products.
+    let x3 = [cp * c1, cp * s1, -sp];
+    let z3 = [sp * c1, sp * s1, cp];
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    WristM {
+        m00: dot(&x3, &c0),
+        m01: dot(&x3, &c1v),
+        m02: dot(&x3, &c2v),
+        m10: (c1 * c0[1] - s1 * c0[0]) * el.scale,
+        m20: dot(&z3, &c0),
+        cs: [c1, s1, cp, sp],
+        scale: el.scale,
+    }
+}
+
+/// `(M11, M12, M21, M22)` (scaled like the others), for the wrist singularity.
+#[cold]
+fn wrist_rest(m: &WristM, r: &[[f64; 3]; 3]) -> [f64; 4] {
+    let [c1, s1, cp, sp] = m.cs;
+    let c1v = [-r[1][0], -r[1][1], -r[1][2]];
+    let c2v = r[0];
+    let h = |c: &[f64; 3]| c1 * c[0] + s1 * c[1];
+    [
+        (c1 * c1v[1] - s1 * c1v[0]) * m.scale,
+        (c1 * c2v[1] - s1 * c2v[0]) * m.scale,
+        sp * h(&c1v) + cp * c1v[2],
+        sp * h(&c2v) + cp * c2v[2],
+    ]
 }
 
 /// `(θ4, θ5, θ6, singular)` of one wrist branch; `q4_hold` is used at the singularity.
-#[inline]
-fn wrist(m: &[[f64; 3]; 3], plus: bool, q4_hold: f64) -> (f64, f64, f64, bool) {
-    let sw = C::new(m[0][1], m[0][2]).norm();
-    if sw < WRIST_SINGULAR_TOL {
-        let (s4, c4) = sin_cos(q4_hold);
-        let n20 = s4 * m[1][0] + c4 * m[2][0];
-        let n11 = c4 * m[1][1] - s4 * m[2][1];
-        let n12 = c4 * m[1][2] - s4 * m[2][2];
-        return (q4_hold, atan2(n20, m[0][0]), atan2(n12, n11), true);
+#[inline(always)]
+fn wrist(m: &WristM, r: &[[f64; 3]; 3], plus: bool, q4_hold: f64) -> (f64, f64, f64, bool) {
+    let sw = C::new(m.m01, m.m02).norm();
+    if sw < WRIST_SINGULAR_TOL * m.scale {
+        return wrist_singular(m, r, q4_hold);
     }
-    let q5 = atan2(sw, m[0][0]);
+    if sw < WRIST_NEAR_TOL * m.scale {
+        let (q4, q5, q6) = wrist_near(m, r, plus);
+        return (q4, q5, q6, false);
+    }
+    let q5 = atan2(sw, m.m00);
     if plus {
-        (atan2(m[1][0], m[2][0]), q5, atan2(m[0][1], -m[0][2]), false)
+        let (q4, q6) = atan2x2(m.m10, m.m20, m.m01, -m.m02);
+        (q4, q5, q6, false)
     } else {
-        (
-            atan2(-m[1][0], -m[2][0]),
-            -q5,
-            atan2(-m[0][1], m[0][2]),
-            false,
-        )
+        let (q4, q6) = atan2x2(-m.m10, -m.m20, -m.m01, m.m02);
+        (q4, -q5, q6, false)
     }
+}
+
+/// Below this `|sin θ5|` (but above [`WRIST_SINGULAR_TOL`]) θ5 and θ6 are taken from the
+/// large entries of M rotated by θ4 ([`wrist_near`]).
+const WRIST_NEAR_TOL: f64 = 1e-2;
+
+/// Near the wrist singularity θ4 and θ6 are individually ill-conditioned (error ~ε/|sin θ5|
+/// from the small entries of M), and with θ6 from `atan2(M01, ∓M02)` their errors would not
+/// cancel in θ4 + θ6, which is what fixes the pose. So θ4 comes from the first column as
+/// usual, and θ5, θ6 from `R_x(θ4) M = R_y(−θ5) R_x(−θ6)` (the large entries): the pose is
+/// then reproduced to rounding however small θ5 is.
+#[cold]
+#[inline(never)]
+fn wrist_near(m: &WristM, r: &[[f64; 3]; 3], plus: bool) -> (f64, f64, f64) {
+    let q4 = if plus {
+        atan2(m.m10, m.m20)
+    } else {
+        atan2(-m.m10, -m.m20)
+    };
+    let (q4, q5, q6, _) = wrist_singular(m, r, q4);
+    (q4, q5, q6)
+}
+
+#[cold]
+#[inline(never)]
+fn wrist_singular(m: &WristM, r: &[[f64; 3]; 3], q4_hold: f64) -> (f64, f64, f64, bool) {
+    let [m11, m12, m21, m22] = wrist_rest(m, r);
+    let (s4, c4) = sin_cos(q4_hold);
+    let n20 = s4 * m.m10 + c4 * m.m20;
+    let n11 = c4 * m11 - s4 * m21;
+    let n12 = c4 * m12 - s4 * m22;
+    (q4_hold, atan2(n20, m.m00), atan2(n12, n11), true)
 }
 
 /// Wraps to (−π, π].
 #[inline]
 fn wrap(x: f64) -> f64 {
-    let y = x - TAU * (x / TAU).round();
+    let y = x - TAU * round(x / TAU);
     if y <= -PI {
         y + TAU
     } else if y > PI {
@@ -305,36 +423,54 @@ fn wrap(x: f64) -> f64 {
 /// The turn `x + 2πk` nearest to `target`, ignoring limits.
 #[inline]
 fn nearest_turn_free(x: f64, target: f64) -> f64 {
-    x + TAU * round((target - x) / TAU)
+    x + TAU * round((target - x) * INV_TAU)
 }
 
 /// The turn `x + 2πk` within `[lo, hi]` nearest to `target`, if any.
 ///
 /// The distance to `target` is convex in k, so the answer is the unconstrained nearest turn
-/// clamped into the (contiguous) set of in-limit turns.
+/// clamped into the (contiguous) set of in-limit turns. (The quotient by 2π is a product with
+/// 1/2π: at an exact tie, where two turns are equally near, either may be returned.)
 #[inline]
 fn nearest_turn(x: f64, target: f64, lo: f64, hi: f64) -> Option<f64> {
     let (lo, hi) = (lo - LIMIT_TOL, hi + LIMIT_TOL);
-    let mut y = x + TAU * round((target - x) / TAU);
+    let y = x + TAU * round((target - x) * INV_TAU);
+    if y >= lo && y <= hi {
+        return Some(y);
+    }
+    nearest_turn_clamp(y, lo, hi)
+}
+
+/// The out-of-range part of [`nearest_turn`] (the widened limits are given).
+#[cold]
+#[inline(never)]
+fn nearest_turn_clamp(mut y: f64, lo: f64, hi: f64) -> Option<f64> {
     if y < lo {
-        y += TAU * ((lo - y) / TAU).ceil();
+        y += TAU * ceil((lo - y) / TAU);
     } else if y > hi {
-        y -= TAU * ((y - hi) / TAU).ceil();
+        y -= TAU * ceil((y - hi) / TAU);
     }
     (y >= lo && y <= hi).then_some(y)
 }
+
+/// `1/(2π)`.
+const INV_TAU: f64 = 1.0 / TAU;
 
 /// All turns `x + 2πk` within `[lo, hi]`, ascending, at most 4.
 #[inline]
 fn turns(x: f64, lo: f64, hi: f64) -> ([f64; 4], usize) {
     let mut out = [0.0; 4];
     let mut n = 0;
-    let kmin = ((lo - LIMIT_TOL - x) / TAU).ceil();
-    let kmax = ((hi + LIMIT_TOL - x) / TAU).floor();
+    // Candidate turns from a multiplication (no division), widened by one on each side
+    // against its rounding; the exact range test below decides.
+    let (lo_t, hi_t) = (lo - LIMIT_TOL, hi + LIMIT_TOL);
+    let kmin = ceil((lo_t - x) * INV_TAU) - 1.0;
+    let kmax = floor((hi_t - x) * INV_TAU) + 1.0;
     let mut k = kmin;
     while k <= kmax && n < out.len() {
+        // (at most 3 + 2 iterations for the GP12 ranges)
         let y = x + TAU * k;
-        if y >= lo - LIMIT_TOL && y <= hi + LIMIT_TOL {
+        if y >= lo_t && y <= hi_t {
             out[n] = y;
             n += 1;
         }
@@ -345,39 +481,61 @@ fn turns(x: f64, lo: f64, hi: f64) -> ([f64; 4], usize) {
 
 impl Limits {
     /// True when every joint of `q` is within `[lower, upper]` (inclusive, widened by
-    /// [`LIMIT_TOL`](crate::LIMIT_TOL)).
+    /// [`LIMIT_TOL`]).
     pub fn contains(&self, q: &Joints) -> bool {
         (0..6).all(|i| q[i] >= self.lower[i] - LIMIT_TOL && q[i] <= self.upper[i] + LIMIT_TOL)
     }
 }
 
-/// Flange pose in B, `T_B/J6 = T_G/B⁻¹ T_G/EE T_J6/EE⁻¹`, as `(R_B/J6, ᴮp_J6)`.
-fn flange_in_base(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
-    // Rotation: one quaternion product chain, one conversion. Position:
+/// Flange pose in B, `T_B/J6 = T_G/B⁻¹ T_G/EE T_J6/EE⁻¹`, as (columns of `R_B/J6`, `ᴮp_J6`).
+#[inline(always)]
+fn flange_in_base(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> ([[f64; 3]; 3], [f64; 3]) {
+    // Rotation: q_B/J6 = q_G/B* ⊗ q_G/EE ⊗ q_J6/EE*, one conversion. Position:
     // ᴮp_J6 = R_B/G (ᴳp_EE − ᴳp_B) − R_B/J6 ᴶ⁶p_EE.
-    let q_b_g = robot.t_g_b.rotation.inverse();
-    let q = q_b_g * t_g_ee.rotation * robot.t_j6_ee.rotation.inverse();
-    let r = q.to_rotation_matrix().into_inner();
-    let p = q_b_g * (t_g_ee.translation.vector - robot.t_g_b.translation.vector)
-        - r * robot.t_j6_ee.translation.vector;
+    let conj = |q: Quat| [q[0], -q[1], -q[2], -q[3]];
+    let q_b_g = conj(quat_of(&robot.t_g_b.rotation));
+    let q = qmul(
+        &qmul(&q_b_g, &quat_of(&t_g_ee.rotation)),
+        &conj(quat_of(&robot.t_j6_ee.rotation)),
+    );
+    let r = quat_cols(&q);
+    let (pe, pb) = (&t_g_ee.translation.vector, &robot.t_g_b.translation.vector);
+    let d = quat_rotate(&q_b_g, &[pe[0] - pb[0], pe[1] - pb[1], pe[2] - pb[2]]);
+    let t = &robot.t_j6_ee.translation.vector;
+    let p = core::array::from_fn(|i| d[i] - (r[0][i] * t[0] + r[1][i] * t[1] + r[2][i] * t[2]));
     (r, p)
 }
 
 /// Validated inputs of every IK mode.
 struct Problem {
     g: Geom,
-    r: Matrix3<f64>,
-    wc: Vector3<f64>,
+    /// Columns of `R_B/J6`.
+    r: [[f64; 3]; 3],
+    /// Wrist centre in B.
+    wc: [f64; 3],
 }
 
+#[inline(always)]
 fn problem(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> Result<Problem, KinError> {
-    if !isometry_finite(t_g_ee) || !model_finite(robot) {
+    // The pose, base and tool in one pass.
+    let (a, b, c) = (t_g_ee, &robot.t_g_b, &robot.t_j6_ee);
+    let (ta, tb, tc) = (
+        &a.translation.vector,
+        &b.translation.vector,
+        &c.translation.vector,
+    );
+    let (ra, rb, rc) = (&a.rotation.coords, &b.rotation.coords, &c.rotation.coords);
+    let all = [
+        ta[0], ta[1], ta[2], tb[0], tb[1], tb[2], tc[0], tc[1], tc[2], ra[0], ra[1], ra[2], ra[3],
+        rb[0], rb[1], rb[2], rb[3], rc[0], rc[1], rc[2], rc[3],
+    ];
+    if !all_finite(&all) {
         return Err(KinError::NonFiniteInput);
     }
     let g = Geom::of(&robot.links)?;
     let (r, p) = flange_in_base(robot, t_g_ee);
     // Flange z axis = R_B/J5 x: WC = p_J6 − l6x · z_flange.
-    let wc = p - r.column(2) * g.l6x;
+    let wc = core::array::from_fn(|i| p[i] - r[2][i] * g.l6x);
     Ok(Problem { g, r, wc })
 }
 
@@ -418,7 +576,27 @@ fn continuous(robot: &Gp12, pb: &Problem, branch: Branch, prev: Option<&Joints>)
     let el = elbow(&pb.g, &arm, true);
     let m = wrist_matrix(&arm, &el, &pb.r);
     let plus = matches!(branch, Branch::BPlusTMinus);
-    let (mut q4, q5, mut q6, wsing) = wrist(&m, plus, prev.map_or(0.0, |p| p[3]));
+    // The wrist of `wrist`, with θ1 paired with θ5 in one packed atan2.
+    let sw = C::new(m.m01, m.m02).norm();
+    let (q1, mut q4, q5, mut q6, wsing) = if sw < WRIST_SINGULAR_TOL * m.scale {
+        let (q4, q5, q6, _) = wrist_singular(&m, &pb.r, prev.map_or(0.0, |p| p[3]));
+        (arm.q1(), q4, q5, q6, true)
+    } else if sw < WRIST_NEAR_TOL * m.scale {
+        let (q4, q5, q6) = wrist_near(&m, &pb.r, plus);
+        (arm.q1(), q4, q5, q6, false)
+    } else {
+        let (q1, q5) = if arm.shoulder {
+            (arm.q1_hold, atan2(sw, m.m00))
+        } else {
+            atan2x2(arm.q1_args.0, arm.q1_args.1, sw, m.m00)
+        };
+        let (q4, q6) = if plus {
+            atan2x2(m.m10, m.m20, m.m01, -m.m02)
+        } else {
+            atan2x2(-m.m10, -m.m20, -m.m01, m.m02)
+        };
+        (q1, q4, if plus { q5 } else { -q5 }, q6, false)
+    };
     match prev {
         Some(p) => {
             if !wsing {
@@ -439,7 +617,7 @@ fn continuous(robot: &Gp12, pb: &Problem, branch: Branch, prev: Option<&Joints>)
         }
     }
     Ik {
-        q: [arm.q1, el.q2, el.q3, q4, q5, q6],
+        q: [q1, el.q2, el.q3, q4, q5, q6],
         reach_margin: arm.margin,
         singular: singularity(arm.shoulder, wsing),
     }
@@ -451,6 +629,7 @@ fn nearest(robot: &Gp12, pb: &Problem, prev: &Joints) -> Ik {
     let mut best: Option<((u8, f64), Ik)> = None;
     for back in [false, true] {
         let arm = arm_plane(&pb.g, &pb.wc, back, prev[0]);
+        let q1 = arm.q1();
         for up in [true, false] {
             let el = elbow(&pb.g, &arm, up);
             if !up && el.straight {
@@ -458,11 +637,11 @@ fn nearest(robot: &Gp12, pb: &Problem, prev: &Joints) -> Ik {
             }
             let m = wrist_matrix(&arm, &el, &pb.r);
             for plus in [true, false] {
-                let (q4, q5, q6, wsing) = wrist(&m, plus, prev[3]);
+                let (q4, q5, q6, wsing) = wrist(&m, &pb.r, plus, prev[3]);
                 if !plus && wsing {
                     continue;
                 }
-                let raw = [arm.q1, el.q2, el.q3, q4, q5, q6];
+                let raw = [q1, el.q2, el.q3, q4, q5, q6];
                 let mut q = [0.0; 6];
                 let mut in_limits = arm.exact();
                 for i in 0..6 {
@@ -527,6 +706,7 @@ pub(crate) fn ik_all(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> Result<IkSolution
         if !arm.exact() {
             continue;
         }
+        let q1 = arm.q1();
         for up in [true, false] {
             let el = elbow(&pb.g, &arm, up);
             if !up && el.straight {
@@ -534,11 +714,11 @@ pub(crate) fn ik_all(robot: &Gp12, t_g_ee: &Isometry3<f64>) -> Result<IkSolution
             }
             let m = wrist_matrix(&arm, &el, &pb.r);
             for plus in [true, false] {
-                let (q4, q5, q6, wsing) = wrist(&m, plus, 0.0);
+                let (q4, q5, q6, wsing) = wrist(&m, &pb.r, plus, 0.0);
                 if !plus && wsing {
                     continue;
                 }
-                let raw = [arm.q1, el.q2, el.q3, q4, q5, q6];
+                let raw = [q1, el.q2, el.q3, q4, q5, q6];
                 let mut lists = [([0.0; 4], 0usize); 6];
                 for i in 0..6 {
                     lists[i] = turns(raw[i], lim.lower[i], lim.upper[i]);
@@ -596,5 +776,18 @@ mod tests {
         assert_eq!(nearest_turn(0.5, 100.0, -1.0, 1.0), Some(0.5));
         assert_eq!(nearest_turn(3.0, 0.0, -1.0, 1.0), None);
         assert!((nearest_turn_free(0.5, 13.0) - (0.5 + 2.0 * TAU)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn datasheet_geom_is_derived() {
+        let (a, b) = (DATASHEET_GEOM, Geom::new(&crate::LINKS).unwrap());
+        let bits = |g: &Geom| {
+            [
+                g.l1[0], g.l1[1], g.l1[2], g.l2x, g.l2z, g.u.re, g.u.im, g.cf.re, g.cf.im,
+                g.e_mw.re, g.e_mw.im, g.l6x, g.a2_c2, g.inv_2ac, g.d_max, g.d_min,
+            ]
+            .map(f64::to_bits)
+        };
+        assert_eq!(bits(&a), bits(&b));
     }
 }

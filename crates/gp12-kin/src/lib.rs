@@ -258,13 +258,15 @@ pub struct Ivk {
 /// # Behavior
 /// `T_G/EE = T_G/B · T_B/J1(θ1) … T_J5/J6(θ6) · T_J6/EE`, with the axes z, y, −y, −x, −y, −x of
 /// Table 2.1 and `R_J5/J6` on the last joint. `points` are the J1..J6 origins and the EE point,
-/// in G, metres (J5 is the wrist centre). Any joint value is accepted (no limit check).
+/// in G, metres (J5 is the wrist centre). Any joint value is accepted (no limit check). The
+/// EE quaternion is returned in the hemisphere `w ≥ 0`.
 ///
 /// # Errors
 /// [`KinError::NonFiniteInput`] if `q` or the model contains NaN/∞.
 ///
 /// # Performance
-/// No heap allocation; see the crate README for the measured time.
+/// No heap allocation; six half-angle `sin_cos` and a product of elementary quaternions for
+/// GP12-structured links (a generic chain otherwise). See the crate README for the times.
 pub fn fk(robot: &Gp12, q: &Joints) -> Result<Fk, KinError> {
     chain::fk(robot, q)
 }
@@ -346,16 +348,19 @@ pub fn jacobian(robot: &Gp12, q: &Joints) -> Result<Matrix6<f64>, KinError> {
 /// Inverse velocity kinematics (eq. 2.10): joint rates for the EE twist `[ω; v]` in G.
 ///
 /// # Behavior
-/// Solves `J θ̇ = ν` ([`jacobian`] conventions) through the SVD of J: exactly when its
-/// smallest singular value is at least [`IVK_SIGMA_THRESHOLD`], otherwise by damped least
-/// squares with the damping of [`IVK_DAMPING_MAX`], and then `damped = true`.
+/// Solves `J θ̇ = ν` ([`jacobian`] conventions): exactly when the smallest singular value of
+/// J is at least [`IVK_SIGMA_THRESHOLD`], otherwise by damped least squares with the damping
+/// of [`IVK_DAMPING_MAX`], and then `damped = true`. The exact case is `θ̇ = J⁻¹ ν`
+/// (Gauss–Jordan with partial pivoting) whenever `1/‖J⁻¹‖_F ≥` the threshold, which proves
+/// `σ_min ≥` the threshold; otherwise (within about the damping zone) the SVD of J decides
+/// and solves.
 ///
 /// # Errors
 /// [`KinError::NonFiniteInput`] for NaN/∞ inputs; [`KinError::Overflow`] if a finite but
 /// absurdly large twist overflows.
 ///
 /// # Performance
-/// No heap allocation (fixed-size SVD).
+/// No heap allocation (fixed-size inverse; fixed-size SVD near singularities).
 pub fn ivk(robot: &Gp12, q: &Joints, twist: &Vector6<f64>) -> Result<Ivk, KinError> {
     velocity::ivk(robot, q, twist)
 }
@@ -363,8 +368,10 @@ pub fn ivk(robot: &Gp12, q: &Joints, twist: &Vector6<f64>) -> Result<Ivk, KinErr
 /// Manipulability indices of a Jacobian (eq. 2.14).
 ///
 /// # Behavior
-/// For `A_ω = J_ω J_ωᵀ` (rows 0..3 of `j`) and `A_v = J_v J_vᵀ` (rows 3..6): eigenvalues by
-/// cyclic Jacobi rotations, clamped at 0; `μ1 = √(λmax/λmin)`, `μ2 = λmax/λmin`,
+/// For `A_ω = J_ω J_ωᵀ` (rows 0..3 of `j`) and `A_v = J_v J_vᵀ` (rows 3..6): eigenvalues in
+/// closed form (trigonometric method for symmetric 3×3 matrices after an exact power-of-4
+/// scaling; a close pair, `1 − |r| < 1e-3`, is solved by deflation instead), accurate to
+/// rounding in λmax, clamped at 0; `μ1 = √(λmax/λmin)`, `μ2 = λmax/λmin`,
 /// `μ3 = √(λ1 λ2 λ3)`. When λmin = 0 (rank-deficient block) μ1 = μ2 = +∞; a block with a
 /// non-finite entry gives `[+∞, +∞, 0]` (the worst values). Never NaN.
 pub fn manipulability(j: &Matrix6<f64>) -> Manipulability {

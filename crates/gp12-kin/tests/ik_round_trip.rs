@@ -173,3 +173,35 @@ fn near_stretched_elbow_round_trip() {
         check_all(&robot, &t, &sols);
     }
 }
+
+/// The worst FK∘IK errors of every `ik_all` solution and of Nearest (mounted robot, 100,000
+/// random in-limit joint vectors, 10% of them within 1e-2 rad of θ5 = 0), printed and bounded.
+#[test]
+fn worst_round_trip_errors() {
+    let robot = mounted(Gp12::raffaello_1());
+    let mut rng = rng(77);
+    let (mut wp, mut wr, mut wq) = (0.0f64, 0.0f64, 0.0f64);
+    for i in 0..N {
+        let mut q = random_joints(&robot, &mut rng);
+        if i % 10 == 0 {
+            // Close to (but off) the wrist singularity, where θ4, θ6 are ill-conditioned.
+            q[4] = [1e-8, -3e-7, 1e-5, -2e-4, 3e-3, -9e-3][i / 10 % 6];
+        }
+        let t = fk(&robot, &q).unwrap().t_g_ee;
+        for s in ik_all(&robot, &t).unwrap().iter() {
+            let (dp, dr) = pose_err(&fk(&robot, s).unwrap().t_g_ee, &t);
+            (wp, wr) = (wp.max(dp), wr.max(dr));
+        }
+        if q[4].sin().abs() > 1e-3 {
+            let near = ik(&robot, &t, &IkRequest::Nearest { previous: q }).unwrap();
+            wq = wq.max(joint_dist(&near.q, &q));
+        }
+    }
+    eprintln!("worst FK∘IK: {wp:e} m, {wr:e} rad; worst |IK(FK(q)) − q|: {wq:e} rad");
+    // Far inside the 1e-9 contract: the pose is reproduced to rounding even next to the
+    // wrist singularity (θ4 + θ6 is solved from the well-conditioned entries there).
+    assert!(
+        wp <= 1e-13 && wr <= 1e-12 && wq <= 1e-9,
+        "{wp:e} {wr:e} {wq:e}"
+    );
+}
