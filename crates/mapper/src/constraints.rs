@@ -487,22 +487,38 @@ impl Constraints {
         }
         // `margin`: the row is `margin − distance`; the screened backend needs it to know
         // which pairs cannot be violated.
-        let sd = |a: &Capsule, b: &Capsule, margin: f64| match backend {
+        // `margin`: the row is `margin − distance`; the screened backend needs it to know which
+        // pairs cannot be violated. `sa`, `sb`: the capsules' bounding spheres (screened only).
+        let sd = |a: &Capsule, sa: Sphere, b: &Capsule, sb: Sphere, margin: f64| match backend {
             Backend::Analytic => collision::signed_distance(a, b),
             // Prediction far beyond any room size: always answered.
             Backend::Parry => collision::signed_distance_parry(a, b, 1e3)
                 .unwrap_or_else(|| collision::signed_distance(a, b)),
             Backend::Screened => {
-                let (ma, ra) = bounding_sphere(a);
-                let (mb, rb) = bounding_sphere(b);
-                let reach = ra + rb + margin;
-                let d2 = (ma - mb).norm_squared();
+                let reach = sa.1 + sb.1 + margin;
+                let d2 = (sa.0 - sb.0).norm_squared();
                 if reach > 0.0 && d2 > reach * reach {
-                    d2.sqrt() - ra - rb
+                    d2.sqrt() - sa.1 - sb.1
                 } else {
                     collision::signed_distance(a, b)
                 }
             }
+        };
+        let screened = backend == Backend::Screened;
+        let spheres = |c: &[Capsule; 8]| -> [Sphere; 8] {
+            if screened {
+                std::array::from_fn(|k| bounding_sphere(&c[k]))
+            } else {
+                [(Point3::origin(), 0.0); 8]
+            }
+        };
+        let lamp_spheres = if screened {
+            [
+                bounding_sphere(&self.lamp_body),
+                bounding_sphere(&self.lamp_stand),
+            ]
+        } else {
+            [(Point3::origin(), 0.0); 2]
         };
         let mut k = 0;
         let mut push = |v: f64| {
@@ -548,9 +564,10 @@ impl Constraints {
                 }
             }
             Some([c0, c1]) => {
-                for a in c0 {
-                    for b in c1 {
-                        push(self.d_robot - sd(a, b, self.d_robot));
+                let (s0, s1) = (spheres(c0), spheres(c1));
+                for (a, sa) in c0.iter().zip(s0) {
+                    for (b, sb) in c1.iter().zip(s1) {
+                        push(self.d_robot - sd(a, sa, b, sb, self.d_robot));
                     }
                 }
             }
@@ -581,10 +598,11 @@ impl Constraints {
                 }
             }
             Some(cs) => {
+                let [lb, ls] = lamp_spheres;
                 for c in cs {
-                    for s in c {
-                        push(self.d_distance - sd(s, &self.lamp_body, self.d_distance));
-                        push(self.d_distance - sd(s, &self.lamp_stand, self.d_distance));
+                    for (s, ss) in c.iter().zip(spheres(c)) {
+                        push(self.d_distance - sd(s, ss, &self.lamp_body, lb, self.d_distance));
+                        push(self.d_distance - sd(s, ss, &self.lamp_stand, ls, self.d_distance));
                     }
                 }
             }
@@ -715,8 +733,10 @@ impl Constraints {
                 points: &pts[1],
             },
         ];
-        let mut vals = vec![0.0; self.rows];
-        self.values(st, &mut vals, backend)?;
+        // Both models have fewer rows than this (215 and 175): no allocation per state.
+        let mut buf = [0.0; 256];
+        let vals = &mut buf[..self.rows];
+        self.values(st, vals, backend)?;
         for (row, &v) in vals.iter().enumerate() {
             if v > 0.0 || v.is_nan() {
                 if let Some((family, index)) = family_of(self.model, row) {
@@ -732,6 +752,116 @@ impl Constraints {
         Ok(())
     }
 
+    /// Whether no state of the cubic Hermite motion from `(q0, q̇0)` to `(q1, q̇1)` over `h`
+    /// seconds can violate any row, proved without sampling it (continuous time, both
+    /// robots):
+    ///
+    /// - joint-limit and speed rows: the exact extremes of each joint's cubic and of its
+    ///   quadratic rate over the interval;
+    /// - every other row from its closed-form value at the start and a bound on how far any
+    ///   point of a robot can move: with `Δⱼ = max |qⱼ(s) − qⱼ(0)|` (exact, from the cubic's
+    ///   extremes) and `L` the length of the chain plus tool (an upper bound of the distance
+    ///   from any joint axis to any point of the links), every point moves at most
+    ///   `D = L Σⱼ Δⱼ` (the position is `L`-Lipschitz in each joint angle). Plane, lamp and
+    ///   capsule distances change by at most `D` per robot involved, the reach margin by `2D`,
+    ///   the no-shadow angle by the turn of its two directions (`asin(e/ℓ)` for a vector of
+    ///   length ℓ whose ends move by `e`) plus the change of the angular radius term.
+    ///
+    /// `false` only means "not proved": the caller then samples the interval. A `true` is a
+    /// guarantee for every instant, stronger than sampling at the controller rate.
+    ///
+    /// # Errors
+    /// Kinematic errors (non-finite input).
+    pub fn certify_interval(
+        &self,
+        robots: &[Gp12; 2],
+        start: [(&Joints, &Joints); 2],
+        end: [(&Joints, &Joints); 2],
+        h: f64,
+    ) -> Result<bool, ConstraintError> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Ok(false);
+        }
+        let mut motion = [0.0; 2];
+        for r in 0..2 {
+            let (q0, qd0) = start[r];
+            let (q1, qd1) = end[r];
+            let mut sum = 0.0;
+            for j in 0..6 {
+                let (lo, hi, vmax) = hermite_extremes(q0[j], qd0[j], q1[j], qd1[j], h);
+                if !(hi - self.upper[r][j] + self.d_theta <= 0.0
+                    && -lo + self.lower[r][j] + self.d_theta <= 0.0
+                    && vmax - self.speed[r][j] + self.d_theta_dot <= 0.0)
+                {
+                    return Ok(false);
+                }
+                sum += (hi - q0[j]).max(q0[j] - lo);
+            }
+            let l: f64 = gp12_kin::LINKS
+                .iter()
+                .map(|v| nalgebra::Vector3::from(*v).norm())
+                .sum::<f64>()
+                + robots[r].t_j6_ee.translation.vector.norm();
+            motion[r] = l * sum;
+        }
+        // Closed-form values and points at the start.
+        let mut pts = [[Point3::origin(); 7]; 2];
+        let mut reach = [0.0; 2];
+        for i in 0..2 {
+            let f = fk(&robots[i], start[i].0).map_err(ConstraintError::Kinematics)?;
+            pts[i] = f.points;
+            reach[i] = wrist_reach_margin(&f.points);
+        }
+        let st = [0, 1].map(|i| RobotState {
+            q: start[i].0,
+            qdot: start[i].1,
+            reach_margin: reach[i],
+            points: &pts[i],
+        });
+        let mut buf = [0.0; 256];
+        let vals = &mut buf[..self.rows];
+        self.values(st, vals, Backend::Analytic)?;
+        let [d0, d1] = motion;
+        let t = pts[1][6];
+        for (row, &v) in vals.iter().enumerate() {
+            let Some((family, index)) = family_of(self.model, row) else {
+                return Ok(false);
+            };
+            let bound = match family {
+                Family::JointUpper { .. } | Family::JointLower { .. } | Family::Speed { .. } => {
+                    continue
+                }
+                Family::Reach { robot } => 2.0 * motion[robot],
+                Family::FloorEe { robot }
+                | Family::FloorJ5 { robot }
+                | Family::Walls { robot }
+                | Family::Ceiling { robot } => motion[robot],
+                Family::Lamp => d0.max(d1),
+                Family::RobotRobot => d0 + d1,
+                Family::Phase => {
+                    let b = pts[0][index] - t;
+                    let (lb, eb) = (b.norm(), d0 + d1);
+                    let (ll, el) = ((self.lamp - t).norm(), d1);
+                    let rad = self.point_radii[0][index];
+                    if !(lb - eb > rad && lb > eb && ll > el) {
+                        return Ok(false);
+                    }
+                    let turn = (eb / lb).asin() + (el / ll).asin();
+                    let radius = if rad > 0.0 {
+                        (rad / (lb - eb)).asin() - (rad / (lb + eb)).asin()
+                    } else {
+                        0.0
+                    };
+                    turn + radius
+                }
+            };
+            if (v + bound).is_nan() || v + bound > 0.0 {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
     /// Values of one state with parry distances (the check path), for tests and reports.
     ///
     /// # Errors
@@ -745,9 +875,55 @@ impl Constraints {
     }
 }
 
+/// Range `[min, max]` of a joint and the largest |rate| over the cubic Hermite motion from
+/// `(q0, v0)` to `(q1, v1)` in `h` seconds: the cubic's extremes are at the ends or at the
+/// roots of its derivative, the quadratic rate's at the ends or its vertex.
+fn hermite_extremes(q0: f64, v0: f64, q1: f64, v1: f64, h: f64) -> (f64, f64, f64) {
+    // q(s) = a0 + a1 s + a2 s² + a3 s³, s ∈ [0, 1].
+    let a1 = h * v0;
+    let a2 = -3.0 * q0 - 2.0 * h * v0 + 3.0 * q1 - h * v1;
+    let a3 = 2.0 * q0 + h * v0 - 2.0 * q1 + h * v1;
+    let q = |s: f64| q0 + s * (a1 + s * (a2 + s * a3));
+    let rate = |s: f64| (a1 + s * (2.0 * a2 + s * 3.0 * a3)) / h;
+    let (mut lo, mut hi) = (q0.min(q1), q0.max(q1));
+    let mut vmax = v0.abs().max(v1.abs());
+    let mut visit = |s: f64| {
+        if s > 0.0 && s < 1.0 {
+            let v = q(s);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    // Roots of 3 a3 s² + 2 a2 s + a1.
+    let (a, b, c) = (3.0 * a3, 2.0 * a2, a1);
+    if a.abs() > 1e-300 {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            visit((-b - sq) / (2.0 * a));
+            visit((-b + sq) / (2.0 * a));
+        }
+    } else if b.abs() > 1e-300 {
+        visit(-c / b);
+    }
+    if a.abs() > 1e-300 {
+        let s = -b / (2.0 * a);
+        if s > 0.0 && s < 1.0 {
+            vmax = vmax.max(rate(s).abs());
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite() && vmax.is_finite()) {
+        return (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
+    }
+    (lo, hi, vmax)
+}
+
+/// A bounding sphere: centre and radius, m.
+type Sphere = (Point3<f64>, f64);
+
 /// Bounding sphere of a capsule: centre at the axis midpoint, radius half the axis length
 /// plus the capsule radius (every point of the capsule is inside it).
-fn bounding_sphere(c: &Capsule) -> (Point3<f64>, f64) {
+fn bounding_sphere(c: &Capsule) -> Sphere {
     let m = nalgebra::center(&c.a, &c.b);
     (m, 0.5 * (c.b - c.a).norm() + c.radius)
 }

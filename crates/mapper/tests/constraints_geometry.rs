@@ -360,3 +360,138 @@ fn screened_check_between_finds_exactly_the_closed_form_violations() {
     // The states do exercise the collision rows.
     assert!(compared > 2000, "{compared}");
 }
+
+/// Cubic Hermite state at fraction `s` of an interval of `h` seconds.
+fn hermite_state(
+    q0: &[f64; 6],
+    v0: &[f64; 6],
+    q1: &[f64; 6],
+    v1: &[f64; 6],
+    h: f64,
+    s: f64,
+) -> ([f64; 6], [f64; 6]) {
+    let (s2, s3) = (s * s, s * s * s);
+    let mut q = [0.0; 6];
+    let mut v = [0.0; 6];
+    for k in 0..6 {
+        q[k] = (2.0 * s3 - 3.0 * s2 + 1.0) * q0[k]
+            + (s3 - 2.0 * s2 + s) * h * v0[k]
+            + (-2.0 * s3 + 3.0 * s2) * q1[k]
+            + (s3 - s2) * h * v1[k];
+        v[k] = ((6.0 * s2 - 6.0 * s) * q0[k] + (-6.0 * s2 + 6.0 * s) * q1[k]) / h
+            + (3.0 * s2 - 4.0 * s + 1.0) * v0[k]
+            + (3.0 * s2 - 2.0 * s) * v1[k];
+    }
+    (q, v)
+}
+
+/// (q, q̇) of both robots at one sample.
+type State = [([f64; 6], [f64; 6]); 2];
+
+/// A converged leg piece of the embedded mission: robots, constraints, sample spacing, states.
+fn solved_piece() -> ([Gp12; 2], Constraints, f64, Vec<State>) {
+    let f = Facility::raffaello();
+    let legs = mapper::preprocess::legs(
+        mapper::itokawa::mission(),
+        &mapper::preprocess::Settings::default(),
+    )
+    .unwrap();
+    let mut leg = legs[1].clone();
+    leg.samples.truncate(80);
+    let s = mapper::legs::SolveSettings::default();
+    let o = mapper::legs::solve_one(&f, &leg, &s, "1".into(), None, 0);
+    assert_eq!(o.status, mapper::legs::LegStatus::Converged);
+    let rb = [f.robot(0, leg.hemisphere), f.robot(1, leg.hemisphere)];
+    let c = Constraints::new(&f, &rb, CollisionModel::Capsules).unwrap();
+    let h = leg.samples[1].t - leg.samples[0].t;
+    let states = o
+        .eval
+        .samples
+        .iter()
+        .map(|s| std::array::from_fn(|r| (s.robots[r].q, s.robots[r].qdot)))
+        .collect();
+    (rb, c, h, states)
+}
+
+/// Whether any of 600 states sampled along the interval violates a row.
+fn dense_violation(c: &Constraints, rb: &[Gp12; 2], a: &State, b: &State, h: f64) -> bool {
+    let mut out = Vec::new();
+    (0..=600).any(|k| {
+        let s = k as f64 / 600.0;
+        let x = hermite_state(&a[0].0, &a[0].1, &b[0].0, &b[0].1, h, s);
+        let y = hermite_state(&a[1].0, &a[1].1, &b[1].0, &b[1].1, h, s);
+        c.check_between(rb, [&x.0, &y.0], [&x.1, &y.1], &mut out)
+            .unwrap();
+        !out.is_empty()
+    })
+}
+
+#[test]
+fn certified_intervals_have_no_violation_at_any_sampled_instant() {
+    // The intervals of a converged plan piece, and the same intervals with their end rates
+    // perturbed (so that joints overshoot, speed up or swing towards the limits): whenever
+    // `certify_interval` proves one, 600 states sampled along it have no violation; it
+    // proves most intervals of the plan itself; and it refuses every perturbed interval the
+    // sampling finds violated.
+    let (rb, c, h, states) = solved_piece();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut proved_plan, mut proved, mut violated) = (0, 0, 0);
+    let cert = |a: &State, b: &State| {
+        c.certify_interval(
+            &rb,
+            [(&a[0].0, &a[0].1), (&a[1].0, &a[1].1)],
+            [(&b[0].0, &b[0].1), (&b[1].0, &b[1].1)],
+            h,
+        )
+        .unwrap()
+    };
+    for w in states.windows(2) {
+        if cert(&w[0], &w[1]) {
+            proved_plan += 1;
+            assert!(!dense_violation(&c, &rb, &w[0], &w[1], h));
+        }
+        for scale in [0.005, 0.05, 0.3, 2.0] {
+            let mut a = w[0];
+            let mut b = w[1];
+            for r in 0..2 {
+                for j in 0..6 {
+                    a[r].1[j] += rng.gen_range(-scale..scale);
+                    b[r].1[j] += rng.gen_range(-scale..scale);
+                }
+            }
+            let ok = cert(&a, &b);
+            let bad = dense_violation(&c, &rb, &a, &b, h);
+            assert!(!(ok && bad), "a certified interval violates");
+            proved += usize::from(ok);
+            violated += usize::from(bad);
+        }
+    }
+    let n = states.len() - 1;
+    eprintln!("plan: {proved_plan} of {n} proved; perturbed: {proved} proved, {violated} violated");
+    assert!(proved_plan * 2 > n, "{proved_plan} of {n}");
+    assert!(proved > 0 && violated > 0, "{proved} {violated}");
+}
+
+#[test]
+fn certification_sees_a_joint_overshoot_between_samples() {
+    // A proved interval of the plan, with GP12₂'s B-axis rates changed so that the cubic
+    // swings past the upper limit and back between two in-limit ends: refused, and the
+    // sampled states confirm the violation.
+    let (rb, c, h, states) = solved_piece();
+    let (mut a, mut b) = (states[10], states[11]);
+    let room = rb[1].limits.upper[4] - a[1].0[4];
+    // Peak of the cubic with rates +v, −v and equal ends ≈ q + h v / 4.
+    let v = 4.0 * (room + 0.05) / h;
+    b[1].0[4] = a[1].0[4];
+    a[1].1[4] = v;
+    b[1].1[4] = -v;
+    assert!(!c
+        .certify_interval(
+            &rb,
+            [(&a[0].0, &a[0].1), (&a[1].0, &a[1].1)],
+            [(&b[0].0, &b[0].1), (&b[1].0, &b[1].1)],
+            h,
+        )
+        .unwrap());
+    assert!(dense_violation(&c, &rb, &a, &b, h));
+}

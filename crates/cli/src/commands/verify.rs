@@ -40,6 +40,9 @@ pub(crate) struct VerifyReport {
     pub(crate) violations: Vec<ViolationRow>,
     /// States checked (samples + interpolated).
     pub(crate) states: usize,
+    /// Of the interpolated states, those covered by [`Constraints::certify_interval`] (their
+    /// whole interval proved in continuous time) rather than evaluated one by one.
+    pub(crate) proved_states: usize,
 }
 
 /// Largest accepted `|Δq − h (q̇ₖ + q̇ₖ₊₁)/2|` between consecutive samples, rad. A consistent
@@ -136,7 +139,7 @@ pub(crate) fn verify_plan(
             .with_context(|| format!("leg {}: constraint set-up", leg.record.id))?;
         let id = leg.record.id;
         let s = &leg.samples;
-        let per: Vec<anyhow::Result<(Vec<ViolationRow>, usize)>> = (0..s.len())
+        let per: Vec<anyhow::Result<(Vec<ViolationRow>, usize, usize)>> = (0..s.len())
             .into_par_iter()
             .map(|k| {
                 let mut out = Vec::new();
@@ -150,12 +153,27 @@ pub(crate) fn verify_plan(
                 )?;
                 found.extend(rows(id, a.t(), false, &out));
                 let mut n = 1;
+                let mut proved = 0;
                 if let Some(b) = s.get(k + 1) {
                     let (t0, t1) = (a.t(), b.t());
                     let span = t1 - t0;
                     found.extend(step_rows(id, t0, span, a, b));
+                    let certified = c.certify_interval(
+                        &robots,
+                        [(&a.q[0], &a.qdot[0]), (&a.q[1], &a.qdot[1])],
+                        [(&b.q[0], &b.qdot[0]), (&b.q[1], &b.qdot[1])],
+                        span,
+                    )?;
                     let mut j = 1;
                     while t0 + j as f64 * dt < t1 - 1e-9 {
+                        if certified {
+                            // Proved for every instant of the interval: the controller-rate
+                            // states are covered without evaluating them.
+                            j += 1;
+                            n += 1;
+                            proved += 1;
+                            continue;
+                        }
                         let frac = j as f64 * dt / span;
                         let (q1, qd1) =
                             hermite(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, frac);
@@ -167,11 +185,12 @@ pub(crate) fn verify_plan(
                         n += 1;
                     }
                 }
-                Ok((found, n))
+                Ok((found, n, proved))
             })
             .collect();
         for r in per {
-            let (v, n) = r?;
+            let (v, n, proved) = r?;
+            report.proved_states += proved;
             report.violations.extend(v);
             report.states += n;
         }
@@ -221,12 +240,14 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
         }
     }
     let summary = format!(
-        "{}: {} legs, {} samples, {} states checked at {} Hz: {} violations",
+        "{}: {} legs, {} samples, {} states checked at {} Hz ({} of them inside intervals \
+         proved in continuous time): {} violations",
         args.plan.display(),
         plan.legs.len(),
         plan.legs.iter().map(|l| l.samples.len()).sum::<usize>(),
         report.states,
         args.controller_rate,
+        report.proved_states,
         report.violations.len()
     );
     if report.violations.is_empty() {
