@@ -57,6 +57,7 @@ use sha2::{Digest, Sha256};
 use crate::eval::X;
 use crate::facility::Facility;
 use crate::leg::{Hemisphere, Scaling};
+use rayon::prelude::*;
 
 /// Topic names, in the order their channels are registered.
 pub const TOPICS: [&str; 8] = [
@@ -758,7 +759,31 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
             Hemisphere::North => 0,
             Hemisphere::South => 1,
         }];
-        for (k, s) in leg.samples.iter().enumerate() {
+        // The JSON payloads (/tf, /facility) are most of the encoding time: build them in
+        // parallel (each depends on its sample only, so the bytes are the same for any thread
+        // count), then write in order.
+        let json: Vec<Result<JsonPair, PlanError>> = leg
+            .samples
+            .par_iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let ns = stamp_of(s);
+                let transforms: Vec<Value> = (0..2)
+                    .flat_map(|r| {
+                        [
+                            foxglove::transform(ns, WORLD_FRAME, &base_frame(r), &scene.t_g_b[r]),
+                            foxglove::transform(ns, WORLD_FRAME, &ee_frame(r), &s.t_g_ee[r]),
+                        ]
+                    })
+                    .collect();
+                Ok((
+                    json_bytes(&json!({ "transforms": transforms }))?,
+                    json_bytes(&scene_update(scene, s, ns, k == 0))?,
+                ))
+            })
+            .collect();
+        for (s, payloads) in leg.samples.iter().zip(json) {
+            let (tf, sc) = payloads?;
             let ns = stamp_of(s);
             for r in 0..2 {
                 let msg = JointState {
@@ -773,28 +798,8 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
                 };
                 emit(&mut w, r, ch_js[r], ns, &msg.encode())?;
             }
-            let transforms: Vec<Value> = (0..2)
-                .flat_map(|r| {
-                    [
-                        foxglove::transform(ns, WORLD_FRAME, &base_frame(r), &scene.t_g_b[r]),
-                        foxglove::transform(ns, WORLD_FRAME, &ee_frame(r), &s.t_g_ee[r]),
-                    ]
-                })
-                .collect();
-            emit(
-                &mut w,
-                4,
-                ch_tf,
-                ns,
-                &json_bytes(&json!({ "transforms": transforms }))?,
-            )?;
-            emit(
-                &mut w,
-                5,
-                ch_sc,
-                ns,
-                &json_bytes(&scene_update(scene, s, ns, k == 0))?,
-            )?;
+            emit(&mut w, 4, ch_tf, ns, &tf)?;
+            emit(&mut w, 5, ch_sc, ns, &sc)?;
         }
         let end_ns = stamp_of(&leg.samples[n - 1]);
         let v = ValidationRecord {
@@ -821,6 +826,9 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
         },
     ))
 }
+
+/// The `/tf` and `/facility` payloads of one sample.
+type JsonPair = (Vec<u8>, Vec<u8>);
 
 fn json_bytes<T: Serialize>(v: &T) -> Result<Vec<u8>, PlanError> {
     serde_json::to_vec(v).map_err(|e| PlanError::Input {
