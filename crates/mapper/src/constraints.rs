@@ -302,6 +302,9 @@ enum Backend {
     /// are computed exactly, so the set of violations and their values are those of
     /// `Analytic`; only the values of clearly satisfied rows differ. For checks only.
     Screened,
+    /// The same broad phase in front of parry's distances (the plan verifier's per-sample
+    /// check): every pair that could be violated is answered by parry.
+    ParryScreened,
 }
 
 /// The per-sample constraint evaluator, set up once per facility, robot pair and model.
@@ -494,17 +497,20 @@ impl Constraints {
             // Prediction far beyond any room size: always answered.
             Backend::Parry => collision::signed_distance_parry(a, b, 1e3)
                 .unwrap_or_else(|| collision::signed_distance(a, b)),
-            Backend::Screened => {
+            Backend::Screened | Backend::ParryScreened => {
                 let reach = sa.1 + sb.1 + margin;
                 let d2 = (sa.0 - sb.0).norm_squared();
                 if reach > 0.0 && d2 > reach * reach {
                     d2.sqrt() - sa.1 - sb.1
-                } else {
+                } else if backend == Backend::Screened {
                     collision::signed_distance(a, b)
+                } else {
+                    collision::signed_distance_parry(a, b, 1e3)
+                        .unwrap_or_else(|| collision::signed_distance(a, b))
                 }
             }
         };
-        let screened = backend == Backend::Screened;
+        let screened = matches!(backend, Backend::Screened | Backend::ParryScreened);
         let spheres = |c: &[Capsule; 8]| -> [Sphere; 8] {
             if screened {
                 std::array::from_fn(|k| bounding_sphere(&c[k]))
@@ -672,7 +678,9 @@ pub fn check_state(
 }
 
 impl Constraints {
-    /// [`check_state`] with this set-up (reuse it over many states).
+    /// [`check_state`] with this set-up (reuse it over many states): parry's distances for
+    /// every capsule pair whose bounding spheres come within the row's margin (the others
+    /// cannot be violated and get the sphere distance).
     ///
     /// # Errors
     /// Kinematic errors (non-finite input).
@@ -683,7 +691,7 @@ impl Constraints {
         qdot: [&Joints; 2],
         out: &mut Vec<Violation>,
     ) -> Result<(), ConstraintError> {
-        self.check_with(robots, q, qdot, out, Backend::Parry)
+        self.check_with(robots, q, qdot, out, Backend::ParryScreened)
     }
 
     /// [`Constraints::check`] with the closed-form capsule distances instead of parry's

@@ -313,7 +313,7 @@ fn check_state_agrees_with_the_optimiser_rows() {
 }
 
 #[test]
-fn screened_check_between_finds_exactly_the_closed_form_violations() {
+fn screened_checks_find_exactly_the_unscreened_violations() {
     // The verifier's broad phase must never hide a violation nor change a violated value:
     // on random states (many with the robots, lamp or walls in contact) the violations of
     // `check_between` are the positive rows of the closed-form `sample_values`, values equal.
@@ -356,6 +356,25 @@ fn screened_check_between_finds_exactly_the_closed_form_violations() {
             .collect();
         assert_eq!(got, want);
         compared += want.len();
+        // The per-sample check (parry behind the same broad phase) against parry on every row.
+        let mut parry = vec![0.0; c.rows_per_sample()];
+        c.sample_values_parry([st(0), st(1)], &mut parry).unwrap();
+        c.check(&rb, [&q[0], &q[1]], [&qd[0], &qd[1]], &mut out)
+            .unwrap();
+        let got: Vec<(usize, f64)> = out
+            .iter()
+            .filter(|v| !matches!(v.family, Family::Reach { .. }))
+            .map(|v| (v.row, v.value))
+            .collect();
+        let want: Vec<(usize, f64)> = parry
+            .iter()
+            .enumerate()
+            .filter(|(r, v)| {
+                **v > 0.0 && !matches!(family_of(c.model(), *r), Some((Family::Reach { .. }, _)))
+            })
+            .map(|(r, v)| (r, *v))
+            .collect();
+        assert_eq!(got, want);
     }
     // The states do exercise the collision rows.
     assert!(compared > 2000, "{compared}");
