@@ -294,3 +294,21 @@ fn bad_inputs_exit_2_with_a_message() {
     }
     assert!(!d.join("raffaello-plan.mcap").exists());
 }
+
+#[test]
+fn inspect_into_a_closed_pipe_ends_quietly() {
+    // `raffaello-map inspect plan.mcap | head`: no panic when the reader goes away.
+    let (dir, _, _) = default_run();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raffaello-map"))
+        .args(["inspect", "raffaello-plan.mcap"])
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+}

@@ -58,6 +58,17 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
     })
 }
 
+/// `println!` that returns the write error instead of panicking, so that a closed stdout
+/// (`raffaello-map inspect plan.mcap | head`) ends the command quietly through
+/// [`is_broken_pipe`] with exit 0, like the JSON-lines commands.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+pub(crate) use outln;
+
 /// Entry point of the binary: parses arguments, runs, and turns the outcome into an exit code.
 pub fn main() -> ExitCode {
     let args = cli::Args::parse();

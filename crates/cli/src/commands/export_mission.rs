@@ -28,7 +28,7 @@ pub(crate) fn run(args: &ExportMissionArgs) -> anyhow::Result<Outcome> {
     for (name, text) in FILES.iter().zip(texts) {
         let p = args.out.join(name);
         mapper::plan::write_atomically(&p, text.as_bytes())?;
-        println!("{}", p.display());
+        crate::outln!("{}", p.display())?;
     }
     Ok(Outcome::Success)
 }

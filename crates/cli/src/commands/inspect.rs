@@ -24,26 +24,26 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             "legs": legs,
             "facility_sha256": plan::sha256_hex(p.facility_toml.as_bytes()),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(Outcome::Success);
     }
-    println!("plan {}", args.plan.display());
-    println!("  written by   {}", p.library);
+    crate::outln!("plan {}", args.plan.display())?;
+    crate::outln!("  written by   {}", p.library)?;
     for (k, v) in &p.run {
         if k != "solver.settings" {
-            println!("  {k:<24} {v}");
+            crate::outln!("  {k:<24} {v}")?;
         }
     }
-    println!(
+    crate::outln!(
         "  facility     {} bytes of TOML, sha256 {}",
         p.facility_toml.len(),
         plan::sha256_hex(p.facility_toml.as_bytes())
-    );
-    println!("  chunks       {}", p.chunks);
+    )?;
+    crate::outln!("  chunks       {}", p.chunks)?;
     for (t, n) in &p.messages {
-        println!("  topic {t:<28} {n} messages");
+        crate::outln!("  topic {t:<28} {n} messages")?;
     }
-    println!(
+    crate::outln!(
         "{:>4} {:>8} {:>5} {:>8} {:>11} {:>11} {:>9} {:>10} {:>7} {:>10} {:>10} {:>16} {:>5}",
         "leg",
         "piece",
@@ -58,10 +58,10 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
         "max g",
         "status",
         "iter"
-    );
+    )?;
     for l in &p.legs {
         let r = &l.record;
-        println!(
+        crate::outln!(
             "{:>4} {:>8} {:>5} {:>8} {:>11.3} {:>11.3} {:>9.4} {:>10.3e} {:>7.4} {:>10.4} {:>10.3e} {:>16} {:>5}",
             r.id,
             r.label,
@@ -76,7 +76,7 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             r.max_constraint,
             r.status,
             r.iterations
-        );
+        )?;
     }
     Ok(Outcome::Success)
 }

@@ -268,8 +268,8 @@ fn rows(run: &MapRun) -> Vec<LegRow> {
         .collect()
 }
 
-fn print_table(rows: &[LegRow]) {
-    println!(
+fn print_table(rows: &[LegRow]) -> std::io::Result<()> {
+    crate::outln!(
         "{:>4} {:>8} {:>5} {:>8} {:>9} {:>9} {:>10} {:>7} {:>10} {:>16} {:>5} {:>7}",
         "leg",
         "piece",
@@ -283,9 +283,9 @@ fn print_table(rows: &[LegRow]) {
         "status",
         "iter",
         "time[s]"
-    );
+    )?;
     for r in rows {
-        println!(
+        crate::outln!(
             "{:>4} {:>8} {:>5} {:>8} {:>9.1} {:>9.4} {:>10.3e} {:>7.4} {:>10.4} {:>16} {:>5} {:>7.3}",
             r.id,
             r.label,
@@ -302,8 +302,9 @@ fn print_table(rows: &[LegRow]) {
             r.status,
             r.iterations,
             r.time_s
-        );
+        )?;
     }
+    Ok(())
 }
 
 fn rejected_path(out: &std::path::Path) -> PathBuf {
@@ -391,10 +392,10 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             "bytes": summary.bytes,
             "ok": ok,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else if !args.quiet {
-        print_table(&rows);
-        println!("total: {total}");
+        print_table(&rows)?;
+        crate::outln!("total: {total}")?;
     }
     if ok {
         Ok(Outcome::Success)

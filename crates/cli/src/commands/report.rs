@@ -662,7 +662,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
     let names = write_plan_report(&args.out, &p, &f, &req)?;
     if !args.quiet {
         for n in names {
-            println!("{}", args.out.join(n).display());
+            crate::outln!("{}", args.out.join(n).display())?;
         }
     }
     Ok(Outcome::Success)

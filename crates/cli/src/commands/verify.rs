@@ -222,9 +222,9 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
     if !args.quiet {
         for v in &report.violations {
             if args.json {
-                println!("{}", serde_json::to_string(v)?);
+                crate::outln!("{}", serde_json::to_string(v)?)?;
             } else {
-                println!(
+                crate::outln!(
                     "leg {:>3}  t = {:>10.3} s{}  {:<32} value = {:.6}",
                     v.leg,
                     v.t,
@@ -235,7 +235,7 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
                     },
                     v.constraint,
                     v.value
-                );
+                )?;
             }
         }
     }
@@ -252,7 +252,7 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
     );
     if report.violations.is_empty() {
         if !args.json {
-            println!("{summary}: OK");
+            crate::outln!("{summary}: OK")?;
         }
         Ok(Outcome::Success)
     } else {
