@@ -720,27 +720,13 @@ impl Constraints {
         backend: Backend,
     ) -> Result<(), ConstraintError> {
         out.clear();
-        let mut pts = [[Point3::origin(); 7]; 2];
-        let mut reach = [0.0; 2];
-        for i in 0..2 {
-            let f = fk(&robots[i], q[i]).map_err(ConstraintError::Kinematics)?;
-            pts[i] = f.points;
-            reach[i] = wrist_reach_margin(&f.points);
-        }
-        let st = [
-            RobotState {
-                q: q[0],
-                qdot: qdot[0],
-                reach_margin: reach[0],
-                points: &pts[0],
-            },
-            RobotState {
-                q: q[1],
-                qdot: qdot[1],
-                reach_margin: reach[1],
-                points: &pts[1],
-            },
-        ];
+        let (pts, reach) = physical_points(robots, q)?;
+        let st = [0, 1].map(|i| RobotState {
+            q: q[i],
+            qdot: qdot[i],
+            reach_margin: reach[i],
+            points: &pts[i],
+        });
         // Both models have fewer rows than this (215 and 175): no allocation per state.
         let mut buf = [0.0; 256];
         let vals = &mut buf[..self.rows];
@@ -813,13 +799,7 @@ impl Constraints {
             motion[r] = l * sum;
         }
         // Closed-form values and points at the start.
-        let mut pts = [[Point3::origin(); 7]; 2];
-        let mut reach = [0.0; 2];
-        for i in 0..2 {
-            let f = fk(&robots[i], start[i].0).map_err(ConstraintError::Kinematics)?;
-            pts[i] = f.points;
-            reach[i] = wrist_reach_margin(&f.points);
-        }
+        let (pts, reach) = physical_points(robots, [start[0].0, start[1].0])?;
         let st = [0, 1].map(|i| RobotState {
             q: start[i].0,
             qdot: start[i].1,
@@ -881,6 +861,21 @@ impl Constraints {
     ) -> Result<(), ConstraintError> {
         self.values(robots, out, Backend::Parry)
     }
+}
+
+/// J1..J6 and EE points of both robots, and their reach margins.
+type PhysicalPoints = ([[Point3<f64>; 7]; 2], [f64; 2]);
+
+/// The joint points (FK) and the reach margin (from the points) of both robots' states.
+fn physical_points(robots: &[Gp12; 2], q: [&Joints; 2]) -> Result<PhysicalPoints, ConstraintError> {
+    let mut pts = [[Point3::origin(); 7]; 2];
+    let mut reach = [0.0; 2];
+    for i in 0..2 {
+        let f = fk(&robots[i], q[i]).map_err(ConstraintError::Kinematics)?;
+        pts[i] = f.points;
+        reach[i] = wrist_reach_margin(&f.points);
+    }
+    Ok((pts, reach))
 }
 
 /// Range `[min, max]` of a joint and the largest |rate| over the cubic Hermite motion from
