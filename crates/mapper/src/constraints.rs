@@ -878,6 +878,39 @@ fn physical_points(robots: &[Gp12; 2], q: [&Joints; 2]) -> Result<PhysicalPoints
     Ok((pts, reach))
 }
 
+/// Cubic Hermite interpolation of (q, q̇) between two states `h` seconds apart, at fraction
+/// `s ∈ [0, 1]`: the motion a controller interpolating the plan's positions and rates flies
+/// between samples (the plan verifier samples it; [`Constraints::certify_interval`] bounds it).
+pub fn hermite_state(
+    q0: &Joints,
+    qd0: &Joints,
+    q1: &Joints,
+    qd1: &Joints,
+    h: f64,
+    s: f64,
+) -> (Joints, Joints) {
+    let (s2, s3) = (s * s, s * s * s);
+    let (h00, h10, h01, h11) = (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    );
+    let (d00, d10, d01, d11) = (
+        6.0 * s2 - 6.0 * s,
+        3.0 * s2 - 4.0 * s + 1.0,
+        -6.0 * s2 + 6.0 * s,
+        3.0 * s2 - 2.0 * s,
+    );
+    let mut q = [0.0; 6];
+    let mut qd = [0.0; 6];
+    for k in 0..6 {
+        q[k] = h00 * q0[k] + h10 * h * qd0[k] + h01 * q1[k] + h11 * h * qd1[k];
+        qd[k] = (d00 * q0[k] + d01 * q1[k]) / h + d10 * qd0[k] + d11 * qd1[k];
+    }
+    (q, qd)
+}
+
 /// Range `[min, max]` of a joint and the largest |rate| over the cubic Hermite motion from
 /// `(q0, v0)` to `(q1, v1)` in `h` seconds: the cubic's extremes are at the ends or at the
 /// roots of its derivative, the quadratic rate's at the ends or its vertex.

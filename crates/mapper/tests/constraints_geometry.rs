@@ -8,8 +8,8 @@ use mapper::collision::{
     segment_distance_squared, signed_distance, signed_distance_parry, Capsule,
 };
 use mapper::constraints::{
-    check_state, constraint_names, family_of, rows_per_sample, CollisionModel, Constraints, Family,
-    RobotState,
+    check_state, constraint_names, family_of, hermite_state, rows_per_sample, CollisionModel,
+    Constraints, Family, RobotState,
 };
 use mapper::facility::Facility;
 use mapper::leg::Hemisphere;
@@ -312,6 +312,26 @@ fn check_state_agrees_with_the_optimiser_rows() {
     }
 }
 
+/// (row, value) of the reported violations, reach rows left out (the checks compute the reach
+/// margin from the joint points, the row sets here are given -1).
+fn violated_rows(out: &[mapper::constraints::Violation]) -> Vec<(usize, f64)> {
+    out.iter()
+        .filter(|v| !matches!(v.family, Family::Reach { .. }))
+        .map(|v| (v.row, v.value))
+        .collect()
+}
+
+/// (row, value) of the positive rows of a full row vector, reach rows left out.
+fn positive_rows(c: &Constraints, rows: &[f64]) -> Vec<(usize, f64)> {
+    rows.iter()
+        .enumerate()
+        .filter(|(r, v)| {
+            **v > 0.0 && !matches!(family_of(c.model(), *r), Some((Family::Reach { .. }, _)))
+        })
+        .map(|(r, v)| (r, *v))
+        .collect()
+}
+
 #[test]
 fn screened_checks_find_exactly_the_unscreened_violations() {
     // The verifier's broad phase must never hide a violation nor change a violated value:
@@ -341,67 +361,18 @@ fn screened_checks_find_exactly_the_unscreened_violations() {
         let mut out = Vec::new();
         c.check_between(&rb, [&q[0], &q[1]], [&qd[0], &qd[1]], &mut out)
             .unwrap();
-        let got: Vec<(usize, f64)> = out
-            .iter()
-            .filter(|v| !matches!(v.family, Family::Reach { .. }))
-            .map(|v| (v.row, v.value))
-            .collect();
-        let want: Vec<(usize, f64)> = full
-            .iter()
-            .enumerate()
-            .filter(|(r, v)| {
-                **v > 0.0 && !matches!(family_of(c.model(), *r), Some((Family::Reach { .. }, _)))
-            })
-            .map(|(r, v)| (r, *v))
-            .collect();
-        assert_eq!(got, want);
+        let want = positive_rows(&c, &full);
+        assert_eq!(violated_rows(&out), want);
         compared += want.len();
         // The per-sample check (parry behind the same broad phase) against parry on every row.
         let mut parry = vec![0.0; c.rows_per_sample()];
         c.sample_values_parry([st(0), st(1)], &mut parry).unwrap();
         c.check(&rb, [&q[0], &q[1]], [&qd[0], &qd[1]], &mut out)
             .unwrap();
-        let got: Vec<(usize, f64)> = out
-            .iter()
-            .filter(|v| !matches!(v.family, Family::Reach { .. }))
-            .map(|v| (v.row, v.value))
-            .collect();
-        let want: Vec<(usize, f64)> = parry
-            .iter()
-            .enumerate()
-            .filter(|(r, v)| {
-                **v > 0.0 && !matches!(family_of(c.model(), *r), Some((Family::Reach { .. }, _)))
-            })
-            .map(|(r, v)| (r, *v))
-            .collect();
-        assert_eq!(got, want);
+        assert_eq!(violated_rows(&out), positive_rows(&c, &parry));
     }
     // The states do exercise the collision rows.
     assert!(compared > 2000, "{compared}");
-}
-
-/// Cubic Hermite state at fraction `s` of an interval of `h` seconds.
-fn hermite_state(
-    q0: &[f64; 6],
-    v0: &[f64; 6],
-    q1: &[f64; 6],
-    v1: &[f64; 6],
-    h: f64,
-    s: f64,
-) -> ([f64; 6], [f64; 6]) {
-    let (s2, s3) = (s * s, s * s * s);
-    let mut q = [0.0; 6];
-    let mut v = [0.0; 6];
-    for k in 0..6 {
-        q[k] = (2.0 * s3 - 3.0 * s2 + 1.0) * q0[k]
-            + (s3 - 2.0 * s2 + s) * h * v0[k]
-            + (-2.0 * s3 + 3.0 * s2) * q1[k]
-            + (s3 - s2) * h * v1[k];
-        v[k] = ((6.0 * s2 - 6.0 * s) * q0[k] + (-6.0 * s2 + 6.0 * s) * q1[k]) / h
-            + (3.0 * s2 - 4.0 * s + 1.0) * v0[k]
-            + (3.0 * s2 - 2.0 * s) * v1[k];
-    }
-    (q, v)
 }
 
 /// (q, q̇) of both robots at one sample.

@@ -23,8 +23,8 @@
 //!   ~1e-6 rad for a consistent plan), which `raffaello-map verify` now checks for every pair
 //!   of consecutive samples (its `joint step` rows; e2e-tested in tests/cli_map.rs).
 
-use gp12_kin::{Gp12, Joints};
-use mapper::constraints::{CollisionModel, Constraints, Family};
+use gp12_kin::Gp12;
+use mapper::constraints::{hermite_state as hermite, CollisionModel, Constraints, Family};
 use mapper::core::{max_joint_step, MapperCore};
 use mapper::eval::{LegEval, X};
 use mapper::facility::Facility;
@@ -44,38 +44,6 @@ fn setup() -> (Facility, Vec<Leg>) {
     };
     let l = legs(mapper::itokawa::mission(), &pre).expect("embedded mission pre-processes");
     (f, l)
-}
-
-/// Cubic Hermite interpolation of (q, q̇), the formula of `verify::hermite`
-/// (crates/cli/src/commands/verify.rs, private to the CLI crate).
-fn hermite(
-    q0: &Joints,
-    qd0: &Joints,
-    q1: &Joints,
-    qd1: &Joints,
-    h: f64,
-    s: f64,
-) -> (Joints, Joints) {
-    let (s2, s3) = (s * s, s * s * s);
-    let (h00, h10, h01, h11) = (
-        2.0 * s3 - 3.0 * s2 + 1.0,
-        s3 - 2.0 * s2 + s,
-        -2.0 * s3 + 3.0 * s2,
-        s3 - s2,
-    );
-    let (d00, d10, d01, d11) = (
-        6.0 * s2 - 6.0 * s,
-        3.0 * s2 - 4.0 * s + 1.0,
-        -6.0 * s2 + 6.0 * s,
-        3.0 * s2 - 2.0 * s,
-    );
-    let mut q = [0.0; 6];
-    let mut qd = [0.0; 6];
-    for k in 0..6 {
-        q[k] = h00 * q0[k] + h10 * h * qd0[k] + h01 * q1[k] + h11 * h * qd1[k];
-        qd[k] = (d00 * q0[k] + d01 * q1[k]) / h + d10 * qd0[k] + d11 * qd1[k];
-    }
-    (q, qd)
 }
 
 /// What the verifier's checks report for a joint plan.

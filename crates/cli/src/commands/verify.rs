@@ -11,8 +11,7 @@ use crate::cli::VerifyArgs;
 use crate::config::load_facility;
 use crate::Outcome;
 use anyhow::Context;
-use gp12_kin::Joints;
-use mapper::constraints::{CollisionModel, Constraints, Violation};
+use mapper::constraints::{hermite_state as hermite, CollisionModel, Constraints, Violation};
 use mapper::facility::Facility;
 use mapper::plan::{self, Plan};
 use rayon::prelude::*;
@@ -75,37 +74,6 @@ fn step_rows(
         }
     }
     out
-}
-
-/// Cubic Hermite interpolation of (q, q̇) between two samples at fraction `s` of `h` seconds.
-pub(crate) fn hermite(
-    q0: &Joints,
-    qd0: &Joints,
-    q1: &Joints,
-    qd1: &Joints,
-    h: f64,
-    s: f64,
-) -> (Joints, Joints) {
-    let (s2, s3) = (s * s, s * s * s);
-    let (h00, h10, h01, h11) = (
-        2.0 * s3 - 3.0 * s2 + 1.0,
-        s3 - 2.0 * s2 + s,
-        -2.0 * s3 + 3.0 * s2,
-        s3 - s2,
-    );
-    let (d00, d10, d01, d11) = (
-        6.0 * s2 - 6.0 * s,
-        3.0 * s2 - 4.0 * s + 1.0,
-        -6.0 * s2 + 6.0 * s,
-        3.0 * s2 - 2.0 * s,
-    );
-    let mut q = [0.0; 6];
-    let mut qd = [0.0; 6];
-    for k in 0..6 {
-        q[k] = h00 * q0[k] + h10 * h * qd0[k] + h01 * q1[k] + h11 * h * qd1[k];
-        qd[k] = (d00 * q0[k] + d01 * q1[k]) / h + d10 * qd0[k] + d11 * qd1[k];
-    }
-    (q, qd)
 }
 
 fn rows(

@@ -150,6 +150,20 @@ impl Axes {
     }
 }
 
+/// Appends line segments in data coordinates to an SVG path `d` string, in pixels.
+fn segments_path(d: &mut String, segments: &[[(f64, f64); 2]], ax: &Axes) {
+    for [a, b] in segments {
+        let _ = write!(
+            d,
+            "M{:.1} {:.1}L{:.1} {:.1}",
+            ax.px(a.0),
+            ax.py(a.1),
+            ax.px(b.0),
+            ax.py(b.1)
+        );
+    }
+}
+
 /// The zero contour of `v` (nodes `v[j * n1 + i]`) as line segments in data coordinates, by
 /// marching squares with linear interpolation and the centre value deciding saddles.
 /// Non-finite values count as far positive. With `x1_period_end = Some(hi)` the grid is
@@ -380,31 +394,13 @@ pub(crate) fn svg(l: &Landscape) -> String {
     let mut iso = String::new();
     for level in &levels {
         let shifted: Vec<f64> = g.iter().map(|v| v - level).collect();
-        for [a, b] in zero_contour(&shifted, &l.x1, &l.x3, seam) {
-            let _ = write!(
-                iso,
-                "M{:.1} {:.1}L{:.1} {:.1}",
-                ax.px(a.0),
-                ax.py(a.1),
-                ax.px(b.0),
-                ax.py(b.1)
-            );
-        }
+        segments_path(&mut iso, &zero_contour(&shifted, &l.x1, &l.x3, seam), &ax);
     }
     let _ = write!(
         s,
         r##"<path id="max-g-levels" d="{iso}" fill="none" stroke="#555" stroke-width="0.7" clip-path="url(#plot-clip)"/>"##
     );
-    for [a, b] in zero_contour(&g, &l.x1, &l.x3, seam) {
-        let _ = write!(
-            d,
-            "M{:.1} {:.1}L{:.1} {:.1}",
-            ax.px(a.0),
-            ax.py(a.1),
-            ax.px(b.0),
-            ax.py(b.1)
-        );
-    }
+    segments_path(&mut d, &zero_contour(&g, &l.x1, &l.x3, seam), &ax);
     let _ = write!(
         s,
         r#"<path id="feasibility-boundary" d="{d}" fill="none" stroke="black" stroke-width="1.6" stroke-linecap="round" clip-path="url(#plot-clip)"/>"#
