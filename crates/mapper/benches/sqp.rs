@@ -2,7 +2,8 @@
 //! 2,1) by our SQP, downsampled (→ 54 samples) and at full resolution, against NLopt's SLSQP
 //! on the same downsampled problem from the same initial guess (same cost and constraint
 //! rows, forward-difference gradients with the same steps; SLSQP gets every row, it has no
-//! screening). Also one Clarabel solve of the elastic QP with 100 rows (set-up included).
+//! screening). Also one elastic QP with 100 rows (set-up included), by constraint generation
+//! and all at once, with rows violated at d = 0 and with every row holding there.
 //!
 //! Run: `cargo bench -p raffaello-mapper --bench sqp -- --warm-up-time 1 --measurement-time 3`.
 
@@ -227,21 +228,30 @@ fn benches(c: &mut Criterion) {
         })
         .collect();
     let vals: Vec<f64> = (0..100).map(|j| -0.1 + 0.002 * j as f64).collect();
-    c.bench_function("qp/elastic_100_rows", |b| {
-        b.iter(|| {
-            black_box(
-                ElasticQp {
-                    hessian: &h,
-                    gradient: &grad,
-                    rows: &rows,
-                    values: &vals,
-                    penalty: 10.0,
-                    lower: [-0.2; 3],
-                    upper: [0.2; 3],
-                }
-                .solve(),
-            )
-        })
+    let qp = ElasticQp {
+        hessian: &h,
+        gradient: &grad,
+        rows: &rows,
+        values: &vals,
+        penalty: 10.0,
+        lower: [-0.2; 3],
+        upper: [0.2; 3],
+    };
+    c.bench_function("qp/elastic_100_rows", |b| b.iter(|| black_box(qp.solve())));
+    c.bench_function("qp/elastic_100_rows_all_at_once", |b| {
+        b.iter(|| black_box(qp.solve_all_rows()))
+    });
+    // The same rows shifted to hold at d = 0 (a feasible SQP iterate): the slack-free QP.
+    let vals_feasible: Vec<f64> = vals.iter().map(|v| v - 0.1).collect();
+    let qp_feasible = ElasticQp {
+        values: &vals_feasible,
+        ..qp
+    };
+    c.bench_function("qp/elastic_100_rows_feasible", |b| {
+        b.iter(|| black_box(qp_feasible.solve()))
+    });
+    c.bench_function("qp/elastic_100_rows_feasible_all_at_once", |b| {
+        b.iter(|| black_box(qp_feasible.solve_all_rows()))
     });
 }
 

@@ -6,12 +6,16 @@
 //!   the tests to check that every solver status reaches the caller explicitly;
 //! - [`ElasticQp`]: the SQP step problem in 3 variables with ℓ1 elastic slacks,
 //!   `min ½ dᵀBd + gᵀd + ρ Σ tⱼ  s.t.  cⱼ + aⱼᵀd ≤ tⱼ, tⱼ ≥ 0, lo ≤ d ≤ hi`, which is feasible
-//!   whenever `lo ≤ hi`, so an infeasible linearisation still gives a step.
+//!   whenever `lo ≤ hi`, so an infeasible linearisation still gives a step. It is solved by
+//!   constraint generation ([`ElasticQp::solve`]): Clarabel sees a working set of a few dozen
+//!   rows, grown until every row left out holds, which gives the solution of the whole QP.
 //!
-//! Clarabel settings are always `verbose = false`, `presolve_enable = false`,
+//! Clarabel settings are always `verbose = false`, `presolve_enable = false`, tolerances
+//! [`QP_TOLERANCE`],
 //! `input_sparse_dropzeros = false` (explicit zeros kept), one thread. The problem is rebuilt
-//! for every solve: the screened row set changes every SQP iteration, so a fixed sparsity
-//! pattern for `update_*` does not exist; the setup cost is measured in `benches/sqp.rs`.
+//! for every solve: the row set changes every SQP iteration and every working-set round, so a
+//! fixed sparsity pattern for `update_*` does not exist; the setup cost is measured in
+//! `benches/sqp.rs`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -55,6 +59,17 @@ impl<S> QpOutcome<S> {
         match self {
             QpOutcome::Solved(s) | QpOutcome::AlmostSolved(s) => Some(s),
             _ => None,
+        }
+    }
+
+    /// Applies `f` to the solution of `Solved` and `AlmostSolved`, keeping the status.
+    pub fn map<T>(self, f: impl FnOnce(S) -> T) -> QpOutcome<T> {
+        match self {
+            QpOutcome::Solved(s) => QpOutcome::Solved(f(s)),
+            QpOutcome::AlmostSolved(s) => QpOutcome::AlmostSolved(f(s)),
+            QpOutcome::Infeasible => QpOutcome::Infeasible,
+            QpOutcome::Unbounded => QpOutcome::Unbounded,
+            QpOutcome::Failed(e) => QpOutcome::Failed(e),
         }
     }
 }
@@ -157,6 +172,9 @@ fn settings() -> DefaultSettings<f64> {
         presolve_enable: false,
         input_sparse_dropzeros: false,
         max_threads: 1,
+        tol_gap_abs: QP_TOLERANCE,
+        tol_gap_rel: QP_TOLERANCE,
+        tol_feas: QP_TOLERANCE,
         ..DefaultSettings::default()
     }
 }
@@ -249,19 +267,246 @@ pub struct ElasticStep {
     pub iterations: u32,
 }
 
+/// Clarabel's gap and feasibility tolerances (absolute and relative; Clarabel's defaults are
+/// 1e-8). The SQP near convergence compares model decreases of order 1e-9 and below, which
+/// a step accurate to 1e-8 in the objective would turn into noise; on problems this small
+/// the extra interior-point iterations cost little.
+pub const QP_TOLERANCE: f64 = 1e-10;
+
+/// A linearised row `cⱼ + aⱼᵀd` counts as holding up to `ROW_TOLERANCE · (1 + |cⱼ|)`, ten
+/// times Clarabel's feasibility tolerance.
+pub const ROW_TOLERANCE: f64 = 1e-9;
+
+/// Rows the working-set solve of [`ElasticQp::solve`] starts with.
+pub const WORKING_SET_FIRST: usize = 12;
+
 impl ElasticQp<'_> {
-    /// Solves the step problem with Clarabel.
-    ///
-    /// Returns `Failed(BadData)` when `rows` and `values` differ in length, data are not finite
-    /// or `lo > hi`; `Infeasible` cannot otherwise occur (the slacks absorb any violation).
-    pub fn solve(&self) -> QpOutcome<ElasticStep> {
-        let m = self.rows.len();
-        if self.values.len() != m
+    fn bad_data(&self) -> bool {
+        self.values.len() != self.rows.len()
             || !(self.penalty > 0.0 && self.penalty.is_finite())
             || (0..3).any(|i| {
                 self.lower[i].is_nan() || self.upper[i].is_nan() || self.lower[i] > self.upper[i]
             })
-        {
+    }
+
+    /// How far row j's linearisation may exceed 0 and still count as holding.
+    fn row_tolerance(&self, j: usize) -> f64 {
+        ROW_TOLERANCE * (1.0 + self.values[j].abs())
+    }
+
+    /// Value of row j's linearisation at d.
+    fn linearised(&self, j: usize, d: &[f64; 3]) -> f64 {
+        let a = &self.rows[j];
+        self.values[j] + a[0] * d[0] + a[1] * d[1] + a[2] * d[2]
+    }
+
+    /// Solves the step problem with Clarabel by constraint generation: the QP is solved on a
+    /// working set of rows (first the [`WORKING_SET_FIRST`] rows whose linearisation reaches
+    /// the largest value anywhere in the box, and every row violated at d = 0; when every row
+    /// of the set holds at d = 0 the QP without slacks is tried first, see
+    /// `solve_set`), and the rows left out are checked at its
+    /// solution; those violated join the set and the QP is solved again, until every row left
+    /// out holds at the step (within [`ROW_TOLERANCE`]).
+    ///
+    /// The result is the solution of the whole problem: the working-set QP is a relaxation
+    /// (fewer rows), and its minimiser with zero slack on every row left out is feasible for
+    /// the whole QP at the same objective. With 3 variables only a few rows are ever active,
+    /// so the QPs Clarabel sees stay a few dozen rows where the SQP screens hundreds.
+    ///
+    /// Slacks and objective are recomputed from the step: `tⱼ = cⱼ + aⱼᵀd` where that exceeds
+    /// the row's tolerance (`ROW_TOLERANCE · (1 + |cⱼ|)`, the interior point's accuracy),
+    /// else 0, so rows that hold report exactly 0 rather than solver noise (which ρ would
+    /// otherwise magnify in the model value). Multipliers of rows never in the working set
+    /// are 0.
+    ///
+    /// Returns `Failed(BadData)` when `rows` and `values` differ in length, data are not finite
+    /// or `lo > hi`; `Infeasible` cannot otherwise occur (the slacks absorb any violation).
+    pub fn solve(&self) -> QpOutcome<ElasticStep> {
+        if self.bad_data() {
+            return QpOutcome::Failed(QpFailure::BadData);
+        }
+        let m = self.rows.len();
+        if m <= WORKING_SET_FIRST {
+            return self.solve_set().map(|st| self.tidy(st, None));
+        }
+        // Largest value each row's linearisation reaches in the box.
+        let mut order: Vec<(f64, usize)> = (0..m)
+            .map(|j| {
+                let a = &self.rows[j];
+                let reach: f64 = (0..3)
+                    .map(|i| (a[i] * self.lower[i]).max(a[i] * self.upper[i]))
+                    .sum();
+                (self.values[j] + reach, j)
+            })
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut in_set = vec![false; m];
+        // Start with the rows of largest reach and every row violated at d = 0 (the ones that
+        // may keep slack at the solution).
+        let mut set: Vec<usize> = Vec::new();
+        for (k, &(_, j)) in order.iter().enumerate() {
+            if k < WORKING_SET_FIRST || self.values[j] > 0.0 {
+                in_set[j] = true;
+                set.push(j);
+            }
+        }
+        let mut sub_rows = Vec::with_capacity(m);
+        let mut sub_vals = Vec::with_capacity(m);
+        let mut violated: Vec<(f64, usize)> = Vec::new();
+        let mut iterations = 0;
+        loop {
+            set.sort_unstable();
+            sub_rows.clear();
+            sub_vals.clear();
+            for &j in &set {
+                sub_rows.push(self.rows[j]);
+                sub_vals.push(self.values[j]);
+            }
+            let sub = ElasticQp {
+                rows: &sub_rows,
+                values: &sub_vals,
+                ..*self
+            };
+            let st = match sub.solve_set() {
+                QpOutcome::Solved(st) => st,
+                QpOutcome::AlmostSolved(st) => {
+                    return QpOutcome::AlmostSolved(self.tidy(st, Some(&set)))
+                }
+                other => return other,
+            };
+            iterations += st.iterations;
+            violated.clear();
+            for (j, _) in in_set.iter().enumerate().filter(|(_, &inside)| !inside) {
+                let v = self.linearised(j, &st.d);
+                if v > self.row_tolerance(j) {
+                    violated.push((v, j));
+                }
+            }
+            if violated.is_empty() {
+                let mut st = self.tidy(st, Some(&set));
+                st.iterations = iterations;
+                return QpOutcome::Solved(st);
+            }
+            violated.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            for &(_, j) in &violated {
+                in_set[j] = true;
+                set.push(j);
+            }
+        }
+    }
+
+    /// Expands a solution on the rows `set` (all rows when `None`) to every row, with slacks
+    /// and objective recomputed from the step.
+    fn tidy(&self, st: ElasticStep, set: Option<&[usize]>) -> ElasticStep {
+        let m = self.rows.len();
+        let multipliers = match set {
+            None => st.multipliers,
+            Some(set) => {
+                let mut full = vec![0.0; m];
+                for (k, &j) in set.iter().enumerate() {
+                    full[j] = st.multipliers[k];
+                }
+                full
+            }
+        };
+        let d = st.d;
+        let slacks: Vec<f64> = (0..m)
+            .map(|j| {
+                let v = self.linearised(j, &d);
+                if v > self.row_tolerance(j) {
+                    v
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut quad = 0.0;
+        for r in 0..3 {
+            for c in 0..3 {
+                quad += 0.5 * d[r] * self.hessian[r][c] * d[c];
+            }
+        }
+        let lin: f64 = (0..3).map(|i| self.gradient[i] * d[i]).sum();
+        let objective = quad + lin + self.penalty * slacks.iter().sum::<f64>();
+        ElasticStep {
+            d,
+            slacks,
+            multipliers,
+            box_multipliers: st.box_multipliers,
+            objective,
+            iterations: st.iterations,
+        }
+    }
+
+    /// The elastic QP on these rows. When every row holds at d = 0 the QP without slacks
+    /// (3 variables, m + 6 rows) is feasible, and its solution is the elastic QP's whenever
+    /// its multipliers stay below ρ (then zero slacks with multipliers λⱼ ∈ [0, ρ] satisfy the
+    /// elastic QP's optimality conditions); otherwise, or if that solve fails, the elastic QP
+    /// itself is solved.
+    fn solve_set(&self) -> QpOutcome<ElasticStep> {
+        if self.values.iter().all(|&c| c <= 0.0) {
+            if let Some(st) = self.solve_without_slacks() {
+                return QpOutcome::Solved(st);
+            }
+        }
+        self.solve_all_rows()
+    }
+
+    /// `min ½ dᵀBd + gᵀd  s.t.  cⱼ + aⱼᵀd ≤ 0,  lo ≤ d ≤ hi`; `Some` when Clarabel solves it
+    /// with every multiplier below ρ.
+    fn solve_without_slacks(&self) -> Option<ElasticStep> {
+        let m = self.rows.len();
+        let mut p = Triplets::default();
+        for c in 0..3 {
+            for r in 0..=c {
+                p.push(r, c, 0.5 * (self.hessian[r][c] + self.hessian[c][r]));
+            }
+        }
+        let mut a = Triplets::default();
+        let mut b = Vec::with_capacity(m + 6);
+        for (j, (row, &c)) in self.rows.iter().zip(self.values).enumerate() {
+            for (i, &v) in row.iter().enumerate() {
+                a.push(j, i, v);
+            }
+            b.push(-c);
+        }
+        for i in 0..3 {
+            a.push(m + i, i, 1.0);
+            b.push(self.upper[i]);
+        }
+        for i in 0..3 {
+            a.push(m + 3 + i, i, -1.0);
+            b.push(-self.lower[i]);
+        }
+        let QpOutcome::Solved(s) = run(3, m + 6, p, self.gradient, a, &b) else {
+            return None;
+        };
+        let multipliers = s.multipliers[..m].to_vec();
+        if multipliers.iter().any(|&l| l >= self.penalty) {
+            return None;
+        }
+        let mut box_multipliers = [0.0; 3];
+        for (i, bm) in box_multipliers.iter_mut().enumerate() {
+            *bm = s.multipliers[m + i] - s.multipliers[m + 3 + i];
+        }
+        Some(ElasticStep {
+            d: [s.z[0], s.z[1], s.z[2]],
+            slacks: vec![0.0; m],
+            multipliers,
+            box_multipliers,
+            objective: s.objective,
+            iterations: s.iterations,
+        })
+    }
+
+    /// Solves the step problem with Clarabel on every row at once (3 + m variables,
+    /// 2m + 6 rows). [`ElasticQp::solve`] gives the same solution faster; this is its
+    /// reference.
+    ///
+    /// Returns `Failed(BadData)` as [`ElasticQp::solve`] does.
+    pub fn solve_all_rows(&self) -> QpOutcome<ElasticStep> {
+        let m = self.rows.len();
+        if self.bad_data() {
             return QpOutcome::Failed(QpFailure::BadData);
         }
         let n = 3 + m;
@@ -313,12 +558,6 @@ impl ElasticQp<'_> {
                 iterations: s.iterations,
             }
         };
-        match run(n, rows_total, p, &q, a, &b) {
-            QpOutcome::Solved(s) => QpOutcome::Solved(map(s)),
-            QpOutcome::AlmostSolved(s) => QpOutcome::AlmostSolved(map(s)),
-            QpOutcome::Infeasible => QpOutcome::Infeasible,
-            QpOutcome::Unbounded => QpOutcome::Unbounded,
-            QpOutcome::Failed(f) => QpOutcome::Failed(f),
-        }
+        run(n, rows_total, p, &q, a, &b).map(map)
     }
 }
