@@ -16,7 +16,9 @@
 //!   and the step hits the radius, and shrinks to `¼‖d‖∞` on rejection.
 //! - ρ starts at `initial_penalty`; when a QP step leaves elastic slack, ρ is multiplied by 10
 //!   (up to `max_penalty`) until the model's violation decrease reaches a tenth of the decrease
-//!   the linearisation allows at all (steering rule of Byrd, Nocedal & Waltz). After a
+//!   the linearisation allows at all (steering rule of Byrd, Nocedal & Waltz); slack below
+//!   `0.01 · feasibility_tolerance` counts as none (it is the QP solver's rounding on rows
+//!   active in the model, and reacting to it would inflate ρ for nothing). After a
 //!   slack-free step at a feasible point ρ is relaxed to `max(2‖λ‖∞, ½ρ, initial_penalty)`
 //!   (Powell), which keeps the ℓ1 merit exact while avoiding the Maratos effect of a huge ρ.
 //! - Second-order correction: when the ratio is below 0.75 and the trial point violates a
@@ -638,11 +640,22 @@ pub fn solve<P: Problem>(
         let slack_of = |o: &QpOutcome<crate::qp::ElasticStep>| {
             o.solution().map(|st| st.slacks.iter().sum::<f64>())
         };
+        // Slack below a hundredth of the feasibility tolerance is the QP solver's rounding on
+        // rows that are active in the model, not a violation the step leaves.
+        let slack_tol = 0.01 * s.feasibility_tolerance;
         if let Some(t0) = slack_of(&outcome) {
-            if t0 > 1e-12 && rho < s.max_penalty {
-                let t_inf = slack_of(&solve_qp(s.max_penalty)).unwrap_or(0.0);
+            // The test needs the least slack achievable at all (t∞, the QP at the maximum
+            // penalty) only when the step does not already remove a tenth of the violation
+            // (t∞ ≥ 0 bounds it), and t∞ = 0 when the rows hold at d = 0.
+            let needs_t_inf = viol_sel - t0 < 0.1 * viol_sel && viol_sel > slack_tol;
+            if t0 > slack_tol && rho < s.max_penalty && (needs_t_inf || viol_sel <= slack_tol) {
+                let t_inf = if needs_t_inf {
+                    slack_of(&solve_qp(s.max_penalty)).unwrap_or(0.0)
+                } else {
+                    0.0
+                };
                 let mut t = t0;
-                while rho < s.max_penalty && viol_sel - t < 0.1 * (viol_sel - t_inf) - 1e-12 {
+                while rho < s.max_penalty && viol_sel - t < 0.1 * (viol_sel - t_inf) - slack_tol {
                     rho = (rho * 10.0).min(s.max_penalty);
                     outcome = solve_qp(rho);
                     match slack_of(&outcome) {
@@ -656,7 +669,7 @@ pub fn solve<P: Problem>(
         // 2‖λ‖∞ (never below `initial_penalty`), so a penalty raised far from feasibility does
         // not throttle the steps along curved active constraints later (Maratos effect).
         if let Some(st) = outcome.solution() {
-            if st.slacks.iter().sum::<f64>() <= 1e-12 && viol_sel <= s.feasibility_tolerance {
+            if st.slacks.iter().sum::<f64>() <= slack_tol && viol_sel <= s.feasibility_tolerance {
                 let lmax = st.multipliers.iter().copied().fold(0.0f64, f64::max);
                 let target = (2.0 * lmax).max(s.initial_penalty);
                 if target < rho {
