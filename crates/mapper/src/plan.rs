@@ -8,8 +8,8 @@
 //! | --- | --- | --- |
 //! | `/gp12_1/joint_states`, `/gp12_2/joint_states` | `sensor_msgs/msg/JointState` (cdr) | one per plan sample |
 //! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | one per leg, at the leg's start |
-//! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample: `world`→`gp12_N/base`, `world`→`gp12_N/ee` |
-//! | `/facility` | `foxglove.SceneUpdate` (json) | one per sample: link capsules, camera and mock-up (frame-locked to the EE frames); the first of each leg also the room, lamp and beam (entity `facility`, kept until replaced) |
+//! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample, 16 transforms from `world`: per robot `gp12_N/base`, `gp12_N/ee` and the link frames `gp12_N/link_1` … `gp12_N/link_6` ([`link_frame`]: origin at J_k, z towards J_{k+1}) |
+//! | `/facility` | `foxglove.SceneUpdate` (json) | the whole scene in one message, at each leg's first sample (and again at a sample where a link's length changed by more than 1 µm since the last one sent, which FK points never do): entity `facility` (room, lamp, beam, base columns; in `world`), per robot the entities `gp12_N/link_1` … `gp12_N/link_6` (the link's capsule, a cylinder J_k → J_{k+1} and a sphere at J_k, frame-locked to the link frame of the same name) and `gp12_N/tool` (camera; mock-up and support; frame-locked to the EE frame); lifetime 0, so each stays until the next leg's scene replaces it by id |
 //! | `/raffaello/leg` | `raffaello.Leg` (json) | one per leg, at its start: [`LegRecord`] |
 //! | `/raffaello/validation` | `raffaello.Validation` (json) | one per leg, at its end: [`ValidationRecord`] |
 //!
@@ -30,8 +30,9 @@
 //!
 //! # Determinism
 //!
-//! The bytes depend only on the [`PlanInput`]: zstd runs single-threaded, the library string
-//! is fixed, metadata maps are ordered, and nothing reads the clock.
+//! The bytes depend only on the [`PlanInput`]: zstd runs single-threaded (level 1, 1 MiB
+//! chunks), the JSON payloads are built per sample (in parallel, written in order), the
+//! library string is fixed, metadata maps are ordered, and nothing reads the clock.
 
 mod cdr;
 mod foxglove;
@@ -51,7 +52,7 @@ use std::path::{Path, PathBuf};
 use gp12_kin::Joints;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
+use serde_json::json;
 use sha2::{Digest, Sha256};
 
 use crate::eval::X;
@@ -90,6 +91,14 @@ pub fn base_frame(i: usize) -> String {
 /// Frame id of robot `i`'s end effector (`"gp12_1/ee"` = {C}, `"gp12_2/ee"` = {T}).
 pub fn ee_frame(i: usize) -> String {
     format!("gp12_{}/ee", i + 1)
+}
+
+/// Frame id of link `k` (1..=6) of robot `i` (`"gp12_1/link_3"`): origin at the joint point
+/// J_k, z axis towards J_{k+1} (the EE point for k = 6), x and y completing a right-handed
+/// frame (the shortest rotation from the world z). The link capsule J_k → J_{k+1} is drawn in
+/// it.
+pub fn link_frame(i: usize, k: usize) -> String {
+    format!("gp12_{}/link_{k}", i + 1)
 }
 
 /// Errors of writing or reading a plan.
@@ -256,7 +265,7 @@ pub struct Shape {
 }
 
 /// What `/facility` draws: fixed shapes in {G}, shapes riding on each EE frame, and the link
-/// capsule radii (the capsules themselves follow the sample's joint points).
+/// capsule radii (the capsules ride on the link frames `/tf` moves with the joint points).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Room, lamp, beam, robot base columns: in `world`.
@@ -573,6 +582,20 @@ fn check_input(input: &PlanInput) -> Result<(), PlanError> {
             if !finite {
                 return bad(leg.id, format!("sample {k}: non-finite joint value"));
             }
+            let finite_geometry = s.t_g_ee.iter().all(|t| {
+                t.translation.vector.iter().all(|v| v.is_finite())
+                    && t.rotation.coords.iter().all(|v| v.is_finite())
+            }) && s
+                .points
+                .iter()
+                .flatten()
+                .all(|p| p.iter().all(|v| v.is_finite()));
+            if !finite_geometry {
+                return bad(
+                    leg.id,
+                    format!("sample {k}: non-finite EE pose or joint point"),
+                );
+            }
         }
     }
     Ok(())
@@ -600,6 +623,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_threads(0)
+        .compression_level(1)
         .chunk_size(Some(1 << 20))
         .library(library)
         .create(Cursor::new(Vec::<u8>::new()))?;
@@ -683,6 +707,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     })?;
 
     let names = [joint_names(0), joint_names(1)];
+    let frames = Frames::new();
     let mut seq = [0u32; 8];
     let mut counts = [0u64; 8];
     let mut emit = |w: &mut mcap::Writer<Cursor<Vec<u8>>>,
@@ -733,7 +758,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
             solve_time_s: leg.solve_time_s,
         };
         let leg_ns = stamp_of(&leg.samples[0]);
-        emit(&mut w, 6, ch_lg, leg_ns, &json_bytes(&record)?)?;
+        emit(&mut w, 6, ch_lg, leg_ns, &json_bytes(&record, 1024)?)?;
         for r in 0..2 {
             let traj = JointTrajectory {
                 header: Header {
@@ -759,27 +784,42 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
             Hemisphere::North => 0,
             Hemisphere::South => 1,
         }];
+        // /facility is sent at the leg's first sample and again only where a link's length
+        // changes (never for a rigid robot): the link capsules ride on their /tf frames.
+        let mut sent = link_lengths(&leg.samples[0]);
+        let with_scene: Vec<bool> = leg
+            .samples
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let l = link_lengths(s);
+                let changed = l
+                    .iter()
+                    .flatten()
+                    .zip(sent.iter().flatten())
+                    .any(|(a, b)| (a - b).abs() > LINK_LENGTH_TOLERANCE_M);
+                if changed {
+                    sent = l;
+                }
+                k == 0 || changed
+            })
+            .collect();
         // The JSON payloads (/tf, /facility) are most of the encoding time: build them in
         // parallel (each depends on its sample only, so the bytes are the same for any thread
         // count), then write in order.
         let json: Vec<Result<JsonPair, PlanError>> = leg
             .samples
             .par_iter()
-            .enumerate()
-            .map(|(k, s)| {
+            .zip(with_scene.par_iter())
+            .map(|(s, &with_scene)| {
                 let ns = stamp_of(s);
-                let transforms: Vec<Value> = (0..2)
-                    .flat_map(|r| {
-                        [
-                            foxglove::transform(ns, WORLD_FRAME, &base_frame(r), &scene.t_g_b[r]),
-                            foxglove::transform(ns, WORLD_FRAME, &ee_frame(r), &s.t_g_ee[r]),
-                        ]
-                    })
-                    .collect();
-                Ok((
-                    json_bytes(&json!({ "transforms": transforms }))?,
-                    json_bytes(&scene_update(scene, s, ns, k == 0))?,
-                ))
+                let tf = json_bytes(&frame_transforms(scene, s, ns, &frames), 4096)?;
+                let sc = if with_scene {
+                    Some(json_bytes(&scene_update(scene, s, ns, &frames), 16384)?)
+                } else {
+                    None
+                };
+                Ok((tf, sc))
             })
             .collect();
         for (s, payloads) in leg.samples.iter().zip(json) {
@@ -799,14 +839,16 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
                 emit(&mut w, r, ch_js[r], ns, &msg.encode())?;
             }
             emit(&mut w, 4, ch_tf, ns, &tf)?;
-            emit(&mut w, 5, ch_sc, ns, &sc)?;
+            if let Some(sc) = sc {
+                emit(&mut w, 5, ch_sc, ns, &sc)?;
+            }
         }
         let end_ns = stamp_of(&leg.samples[n - 1]);
         let v = ValidationRecord {
             leg: leg.id,
             errors: leg.validation.clone(),
         };
-        emit(&mut w, 7, ch_va, end_ns, &json_bytes(&v)?)?;
+        emit(&mut w, 7, ch_va, end_ns, &json_bytes(&v, 1024)?)?;
         sample_index += n;
         start += t_last + input.leg_gap;
     }
@@ -827,89 +869,180 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     ))
 }
 
-/// The `/tf` and `/facility` payloads of one sample.
-type JsonPair = (Vec<u8>, Vec<u8>);
+/// The `/tf` payload of one sample and its `/facility` payload, if it has one.
+type JsonPair = (Vec<u8>, Option<Vec<u8>>);
 
-fn json_bytes<T: Serialize>(v: &T) -> Result<Vec<u8>, PlanError> {
-    serde_json::to_vec(v).map_err(|e| PlanError::Input {
+fn json_bytes<T: Serialize>(v: &T, capacity: usize) -> Result<Vec<u8>, PlanError> {
+    let mut buf = Vec::with_capacity(capacity);
+    serde_json::to_writer(&mut buf, v).map_err(|e| PlanError::Input {
         leg: 0,
         reason: format!("JSON encoding: {e}"),
-    })
+    })?;
+    Ok(buf)
 }
 
-fn shape_into(entity: &mut Value, s: &Shape) {
-    let c = foxglove::color(s.color);
-    let p = foxglove::pose(&s.pose);
-    let (key, prim) = match &s.kind {
-        ShapeKind::Cube { size } => (
-            "cubes",
-            json!({"pose": p, "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": c}),
-        ),
-        ShapeKind::Sphere { size } => (
-            "spheres",
-            json!({"pose": p, "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": c}),
-        ),
-        ShapeKind::Cylinder { diameter, length } => (
-            "cylinders",
-            json!({"pose": p, "size": {"x": diameter, "y": diameter, "z": length},
-                "bottom_scale": 1.0, "top_scale": 1.0, "color": c}),
-        ),
-        ShapeKind::Line {
-            points,
-            thickness,
-            segments,
-        } => (
-            "lines",
-            json!({"type": if *segments { 2 } else { 0 },
-                "pose": p, "thickness": thickness, "scale_invariant": false,
-                "points": points.iter().map(|q| json!({"x": q[0], "y": q[1], "z": q[2]})).collect::<Vec<_>>(),
-                "color": c, "colors": [], "indices": []}),
-        ),
-    };
-    if let Some(arr) = entity.get_mut(key).and_then(Value::as_array_mut) {
-        arr.push(prim);
-    }
+/// A link whose length differs from the one last sent on `/facility` by more than this gets
+/// its capsule resent, m.
+const LINK_LENGTH_TOLERANCE_M: f64 = 1e-6;
+
+/// |J_{k+1} − J_k| of links 1..=6 of both robots, m.
+fn link_lengths(s: &PlanSample) -> [[f64; 6]; 2] {
+    s.points
+        .map(|p| std::array::from_fn(|k| (p[k + 1] - p[k]).norm()))
 }
 
-#[allow(clippy::needless_range_loop)] // r indexes several parallel arrays
-fn scene_update(scene: &Scene, s: &PlanSample, ns: u64, with_fixed: bool) -> Value {
-    let mut entities = Vec::with_capacity(5);
-    if with_fixed {
-        let mut fixed = foxglove::entity(ns, WORLD_FRAME, "facility", false);
-        for shape in &scene.fixed {
-            shape_into(&mut fixed, shape);
+/// The frame ids, made once per plan.
+struct Frames {
+    base: [String; 2],
+    ee: [String; 2],
+    /// Link frame ids, also the ids of the capsule entities drawn in them.
+    link: [[String; 6]; 2],
+    tool_id: [String; 2],
+}
+
+impl Frames {
+    fn new() -> Self {
+        Self {
+            base: [base_frame(0), base_frame(1)],
+            ee: [ee_frame(0), ee_frame(1)],
+            link: [0, 1].map(|r| std::array::from_fn(|k| link_frame(r, k + 1))),
+            tool_id: [0, 1].map(|r| format!("gp12_{}/tool", r + 1)),
         }
-        entities.push(fixed);
     }
+}
+
+/// `/tf` of one sample: per robot the base, the EE and the six link frames, all in `world`.
+fn frame_transforms<'a>(
+    scene: &Scene,
+    s: &PlanSample,
+    ns: u64,
+    frames: &'a Frames,
+) -> foxglove::FrameTransforms<'a> {
+    let mut transforms = Vec::with_capacity(16);
     for r in 0..2 {
-        let mut links = foxglove::entity(ns, WORLD_FRAME, &format!("gp12_{}/links", r + 1), false);
+        transforms.push(foxglove::FrameTransform::new(
+            ns,
+            WORLD_FRAME,
+            &frames.base[r],
+            &scene.t_g_b[r],
+        ));
+        transforms.push(foxglove::FrameTransform::new(
+            ns,
+            WORLD_FRAME,
+            &frames.ee[r],
+            &s.t_g_ee[r],
+        ));
         let pts = &s.points[r];
         for k in 0..6 {
+            let (t, _) = foxglove::link_pose(&pts[k], &pts[k + 1]);
+            transforms.push(foxglove::FrameTransform::new(
+                ns,
+                WORLD_FRAME,
+                &frames.link[r][k],
+                &t,
+            ));
+        }
+    }
+    foxglove::FrameTransforms { transforms }
+}
+
+fn shapes_into(entity: &mut foxglove::SceneEntity, shapes: &[Shape]) {
+    for s in shapes {
+        let pose = foxglove::Pose::from(&s.pose);
+        let color = foxglove::Color::from(s.color);
+        match &s.kind {
+            ShapeKind::Cube { size } => entity.cubes.push(foxglove::Sized {
+                pose,
+                size: foxglove::Vec3 {
+                    x: size[0],
+                    y: size[1],
+                    z: size[2],
+                },
+                color,
+            }),
+            ShapeKind::Sphere { size } => entity.spheres.push(foxglove::Sized {
+                pose,
+                size: foxglove::Vec3 {
+                    x: size[0],
+                    y: size[1],
+                    z: size[2],
+                },
+                color,
+            }),
+            ShapeKind::Cylinder { diameter, length } => entity.cylinders.push(foxglove::Cylinder {
+                pose,
+                size: foxglove::Vec3 {
+                    x: *diameter,
+                    y: *diameter,
+                    z: *length,
+                },
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color,
+            }),
+            ShapeKind::Line {
+                points,
+                thickness,
+                segments,
+            } => entity.lines.push(foxglove::Line {
+                kind: if *segments { 2 } else { 0 },
+                pose,
+                thickness: *thickness,
+                scale_invariant: false,
+                points: points
+                    .iter()
+                    .map(|q| foxglove::Vec3 {
+                        x: q[0],
+                        y: q[1],
+                        z: q[2],
+                    })
+                    .collect(),
+                color,
+                colors: foxglove::Empty::default(),
+                indices: foxglove::Empty::default(),
+            }),
+        }
+    }
+}
+
+/// The whole scene (one message, so the latest `/facility` message alone shows everything):
+/// the fixed shapes in `world`, per robot a capsule (cylinder from J_k to J_{k+1} and a sphere
+/// at J_k) frame-locked to each link frame with this sample's link lengths, and the tool
+/// shapes frame-locked to the EE frame.
+#[allow(clippy::needless_range_loop)] // r and k index several parallel arrays
+fn scene_update(scene: &Scene, s: &PlanSample, ns: u64, frames: &Frames) -> foxglove::SceneUpdate {
+    let mut entities = Vec::with_capacity(15);
+    let mut fixed = foxglove::SceneEntity::new(ns, WORLD_FRAME, "facility", false);
+    shapes_into(&mut fixed, &scene.fixed);
+    entities.push(fixed);
+    let lengths = link_lengths(s);
+    for r in 0..2 {
+        for k in 0..6 {
             let d = 2.0 * scene.link_radii[r][k];
-            if let Some(arr) = links.get_mut("cylinders").and_then(Value::as_array_mut) {
-                arr.push(foxglove::cylinder_between(
-                    &pts[k],
-                    &pts[k + 1],
-                    d,
-                    ROBOT[r],
-                ));
-            }
-            if let Some(arr) = links.get_mut("spheres").and_then(Value::as_array_mut) {
-                let p = Isometry3::translation(pts[k].x, pts[k].y, pts[k].z);
-                arr.push(
-                    json!({"pose": foxglove::pose(&p), "size": {"x": d, "y": d, "z": d},
-                    "color": foxglove::color(ROBOT[r])}),
-                );
-            }
+            let len = lengths[r][k];
+            let mut link =
+                foxglove::SceneEntity::new(ns, &frames.link[r][k], &frames.link[r][k], true);
+            link.cylinders.push(foxglove::cylinder_between(
+                &Point3::origin(),
+                &Point3::new(0.0, 0.0, len),
+                d,
+                ROBOT[r],
+            ));
+            link.spheres.push(foxglove::Sized {
+                pose: foxglove::Pose::from(&Isometry3::identity()),
+                size: foxglove::Vec3 { x: d, y: d, z: d },
+                color: ROBOT[r].into(),
+            });
+            entities.push(link);
         }
-        entities.push(links);
-        let mut tool = foxglove::entity(ns, &ee_frame(r), &format!("gp12_{}/tool", r + 1), true);
-        for shape in &scene.on_ee[r] {
-            shape_into(&mut tool, shape);
-        }
+        let mut tool = foxglove::SceneEntity::new(ns, &frames.ee[r], &frames.tool_id[r], true);
+        shapes_into(&mut tool, &scene.on_ee[r]);
         entities.push(tool);
     }
-    json!({"deletions": [], "entities": entities})
+    foxglove::SceneUpdate {
+        deletions: foxglove::Empty::default(),
+        entities,
+    }
 }
 
 /// Write `bytes` to `path` atomically: a temp file in the same directory, flushed and synced,
@@ -1018,7 +1151,7 @@ fn joints(v: &[f64], topic: &str, seq: u32, what: &str) -> Result<Joints, PlanEr
 }
 
 /// Read a plan written by [`encode`], decoding every message (CDR by [`CdrReader`], JSON by
-/// serde) and checking the structure: both robots' joint states at the same times, six named
+/// serde, `/tf` and `/facility` into the Foxglove message structures) and checking the structure: both robots' joint states at the same times, six named
 /// joints, times increasing within each leg, legs covering the joint states in order.
 ///
 /// # Errors
@@ -1105,8 +1238,12 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
                 serde_json::from_slice::<ValidationRecord>(data)
                     .map_err(|e| message_error(topic, seq, e.to_string()))?,
             ),
-            "/tf" | "/facility" => {
-                serde_json::from_slice::<Value>(data)
+            "/tf" => {
+                serde_json::from_slice::<foxglove::FrameTransforms<'_>>(data)
+                    .map_err(|e| message_error(topic, seq, e.to_string()))?;
+            }
+            "/facility" => {
+                serde_json::from_slice::<foxglove::SceneUpdate>(data)
                     .map_err(|e| message_error(topic, seq, e.to_string()))?;
             }
             other => {

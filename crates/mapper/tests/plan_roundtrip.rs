@@ -11,7 +11,8 @@ use mapper::leg::{Hemisphere, Scaling};
 use mapper::plan::{
     self, InputRecord, JointState, JointTrajectory, PlanInput, PlanLeg, PlanSample, Scene, TOPICS,
 };
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Quaternion, UnitQuaternion, Vector3};
+use serde_json::Value;
 
 fn sample(t: f64, phase: f64) -> PlanSample {
     let q = |r: usize| {
@@ -134,7 +135,8 @@ fn every_message_decodes_back_to_the_input() {
     }
     assert_eq!(per_topic["/gp12_1/joint_states"].0 as usize, n);
     assert_eq!(per_topic["/tf"].0 as usize, n);
-    assert_eq!(per_topic["/facility"].0 as usize, n);
+    // The test links are rigid: one scene per leg.
+    assert_eq!(per_topic["/facility"].0, 2);
     assert_eq!(per_topic["/raffaello/leg"].0, 2);
     assert_eq!(per_topic.len(), TOPICS.len());
 
@@ -175,7 +177,7 @@ fn every_message_decodes_back_to_the_input() {
     assert_eq!(summary.metadata_indexes.len(), 2);
     assert_eq!(
         summary.stats.as_ref().unwrap().message_count as usize,
-        4 * n + 2 * 2 + 4
+        3 * n + 2 + 2 * 2 + 4
     );
     let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[1]).unwrap();
     assert_eq!(meta.name, "facility");
@@ -252,6 +254,7 @@ fn atomic_write_leaves_no_temp_file() {
 }
 
 const PY_CHECK: &str = r#"
+import json
 import sys
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -267,6 +270,16 @@ with open(sys.argv[1], "rb") as f:
             assert ros.header.stamp.sec * 10**9 + ros.header.stamp.nanosec == message.log_time
         else:
             assert len(ros.points) > 0 and len(ros.points[0].positions) == 6
+    for schema, channel, message in reader.iter_messages(topics=["/tf", "/facility"]):
+        counts[channel.topic] = counts.get(channel.topic, 0) + 1
+        assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
+        payload = json.loads(message.data)
+        if channel.topic == "/tf":
+            frames = [t["child_frame_id"] for t in payload["transforms"]]
+            assert len(frames) == 16 and "gp12_2/link_6" in frames, frames
+        else:
+            ids = [e["id"] for e in payload["entities"]]
+            assert len(ids) == 15 and "gp12_1/link_1" in ids, ids
     summary = reader.get_summary()
     assert len(summary.chunk_indexes) >= 1
     meta = {m.name: m.metadata for m in reader.iter_metadata()}
@@ -305,4 +318,261 @@ fn official_python_readers_decode_the_plan() {
     );
     assert!(stdout.contains("/gp12_1/joint_states=65"), "{stdout}");
     assert!(stdout.contains("/gp12_2/joint_trajectory=2"), "{stdout}");
+    assert!(stdout.contains("/tf=65"), "{stdout}");
+    assert!(stdout.contains("/facility=2"), "{stdout}");
+}
+
+/// Legs whose poses and joint points come from the facility's forward kinematics, as the
+/// mapper hands them over.
+fn fk_input() -> PlanInput {
+    let f = Facility::raffaello();
+    let mut inp = input();
+    for l in &mut inp.legs {
+        let robots = [f.robot(0, l.hemisphere), f.robot(1, l.hemisphere)];
+        for s in &mut l.samples {
+            for r in 0..2 {
+                let fk = gp12_kin::fk(&robots[r], &s.q[r]).unwrap();
+                s.t_g_ee[r] = fk.t_g_ee;
+                s.points[r] = fk.points;
+            }
+        }
+    }
+    inp
+}
+
+/// A subset of JSON Schema: `type` (object, array, string, number, integer, boolean),
+/// `properties` (no other keys allowed), `items`, `minimum`, `maximum`.
+fn check_schema(schema: &Value, v: &Value, at: &str) {
+    let ty = schema["type"].as_str().unwrap_or("any");
+    let ok = match ty {
+        "object" => v.is_object(),
+        "array" => v.is_array(),
+        "string" => v.is_string(),
+        "number" => v.is_number(),
+        "integer" => v.is_u64() || v.is_i64(),
+        "boolean" => v.is_boolean(),
+        _ => true,
+    };
+    assert!(ok, "{at}: {v} is not of type {ty}");
+    if let Some(min) = schema["minimum"].as_f64() {
+        assert!(v.as_f64().unwrap() >= min, "{at}: {v} < {min}");
+    }
+    if let Some(max) = schema["maximum"].as_f64() {
+        assert!(v.as_f64().unwrap() <= max, "{at}: {v} > {max}");
+    }
+    if let (Some(props), Some(obj)) = (schema["properties"].as_object(), v.as_object()) {
+        for (k, x) in obj {
+            let sub = props
+                .get(k)
+                .unwrap_or_else(|| panic!("{at}: key {k} not in the schema"));
+            check_schema(sub, x, &format!("{at}.{k}"));
+        }
+    }
+    if let (Some(items), Some(arr)) = (schema.get("items"), v.as_array()) {
+        for (i, x) in arr.iter().enumerate() {
+            check_schema(items, x, &format!("{at}[{i}]"));
+        }
+    }
+}
+
+fn v3(v: &Value) -> Vector3<f64> {
+    Vector3::new(
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    )
+}
+
+fn quat(v: &Value) -> UnitQuaternion<f64> {
+    let q = Quaternion::new(
+        v["w"].as_f64().unwrap(),
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    );
+    assert!((q.norm() - 1.0).abs() < 1e-12, "not a unit quaternion: {v}");
+    UnitQuaternion::from_quaternion(q)
+}
+
+/// JSON payloads with their log times, ns.
+type Timed = Vec<(u64, Value)>;
+
+/// The `/tf` and `/facility` payloads as JSON with their log times, checked against the
+/// schemas the file embeds.
+fn scene_messages(bytes: &[u8]) -> (Timed, Timed) {
+    let (mut tf, mut sc) = (Vec::new(), Vec::new());
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        let topic = m.channel.topic.as_str();
+        if topic != "/tf" && topic != "/facility" {
+            continue;
+        }
+        let schema: Value =
+            serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
+        let v: Value = serde_json::from_slice(&m.data).unwrap();
+        check_schema(&schema, &v, topic);
+        if topic == "/tf" {
+            tf.push((m.log_time, v));
+        } else {
+            sc.push((m.log_time, v));
+        }
+    }
+    (tf, sc)
+}
+
+fn time_ns(v: &Value) -> u64 {
+    v["sec"].as_u64().unwrap() * 1_000_000_000 + v["nsec"].as_u64().unwrap()
+}
+
+#[test]
+fn tf_carries_base_ee_and_link_frames_at_the_fk_points() {
+    let inp = fk_input();
+    let (bytes, _) = plan::encode(&inp).unwrap();
+    let (tf, _) = scene_messages(&bytes);
+    let samples: Vec<&PlanSample> = inp.legs.iter().flat_map(|l| &l.samples).collect();
+    assert_eq!(tf.len(), samples.len());
+    let mut max_err = 0.0f64;
+    for ((ns, v), s) in tf.iter().zip(&samples) {
+        let t = v["transforms"].as_array().unwrap();
+        assert_eq!(t.len(), 16);
+        for (j, x) in t.iter().enumerate() {
+            let (r, j) = (j / 8, j % 8);
+            let want = match j {
+                0 => plan::base_frame(r),
+                1 => plan::ee_frame(r),
+                k => plan::link_frame(r, k - 1),
+            };
+            assert_eq!(x["child_frame_id"], want.as_str());
+            assert_eq!(x["parent_frame_id"], plan::WORLD_FRAME);
+            assert_eq!(time_ns(&x["timestamp"]), *ns);
+            let p = v3(&x["translation"]);
+            let q = quat(&x["rotation"]);
+            match j {
+                0 => {
+                    let b = inp.scene[0].t_g_b[r];
+                    max_err = max_err.max((p - b.translation.vector).norm());
+                    max_err = max_err.max(q.angle_to(&b.rotation));
+                }
+                1 => {
+                    max_err = max_err.max((p - s.t_g_ee[r].translation.vector).norm());
+                    max_err = max_err.max(q.angle_to(&s.t_g_ee[r].rotation));
+                }
+                k => {
+                    // Link k - 1: origin at J_{k-1}, J_k on its z axis at the link length.
+                    let (a, b) = (s.points[r][k - 2], s.points[r][k - 1]);
+                    max_err = max_err.max((p - a.coords).norm());
+                    let tip = p + q * Vector3::new(0.0, 0.0, (b - a).norm());
+                    max_err = max_err.max((tip - b.coords).norm());
+                }
+            }
+        }
+    }
+    assert!(max_err < 1e-12, "largest /tf error {max_err:e}");
+}
+
+#[test]
+fn facility_sends_the_whole_scene_once_per_leg() {
+    let inp = fk_input();
+    let (bytes, _) = plan::encode(&inp).unwrap();
+    let (_, sc) = scene_messages(&bytes);
+    let p = plan::read(&bytes).unwrap();
+    assert_eq!(sc.len(), inp.legs.len());
+    for ((ns, v), (l, read)) in sc.iter().zip(inp.legs.iter().zip(&p.legs)) {
+        assert_eq!(*ns, read.record.start_ns, "scene at the leg's first sample");
+        let scene = &inp.scene[usize::from(l.hemisphere == Hemisphere::South)];
+        let s0 = &l.samples[0];
+        let e = v["entities"].as_array().unwrap();
+        assert_eq!(e.len(), 1 + 2 * 7);
+        assert_eq!(v["deletions"], serde_json::json!([]));
+        let fixed = &e[0];
+        assert_eq!(fixed["id"], "facility");
+        assert_eq!(fixed["frame_id"], plan::WORLD_FRAME);
+        let prims = |x: &Value| -> usize {
+            ["cubes", "spheres", "cylinders", "lines"]
+                .iter()
+                .map(|k| x[k].as_array().unwrap().len())
+                .sum()
+        };
+        assert_eq!(prims(fixed), scene.fixed.len());
+        for r in 0..2 {
+            for k in 1..=6 {
+                let x = &e[1 + 7 * r + (k - 1)];
+                let id = plan::link_frame(r, k);
+                assert_eq!(x["id"], id.as_str());
+                assert_eq!(x["frame_id"], id.as_str());
+                assert_eq!(x["frame_locked"], true);
+                assert_eq!(time_ns(&x["timestamp"]), *ns);
+                assert_eq!(time_ns(&x["lifetime"]), 0);
+                let len = (s0.points[r][k] - s0.points[r][k - 1]).norm();
+                let d = 2.0 * scene.link_radii[r][k - 1];
+                let c = &x["cylinders"].as_array().unwrap()[0];
+                assert!((v3(&c["size"]) - Vector3::new(d, d, len)).norm() < 1e-12);
+                let mid = v3(&c["pose"]["position"]);
+                assert!((mid - Vector3::new(0.0, 0.0, len / 2.0)).norm() < 1e-12);
+                assert!(quat(&c["pose"]["orientation"]).angle() < 1e-12);
+                let sp = &x["spheres"].as_array().unwrap()[0];
+                assert_eq!(v3(&sp["pose"]["position"]), Vector3::zeros());
+                assert_eq!(v3(&sp["size"]), Vector3::new(d, d, d));
+            }
+            let tool = &e[7 * r + 7];
+            assert_eq!(tool["id"], format!("gp12_{}/tool", r + 1).as_str());
+            assert_eq!(tool["frame_id"], plan::ee_frame(r).as_str());
+            assert_eq!(tool["frame_locked"], true);
+            assert_eq!(prims(tool), scene.on_ee[r].len());
+        }
+    }
+}
+
+#[test]
+fn a_link_that_changes_length_gets_its_scene_resent() {
+    let lengths = |inp: &PlanInput| {
+        let (bytes, _) = plan::encode(inp).unwrap();
+        let (_, sc) = scene_messages(&bytes);
+        sc.iter()
+            .map(|(ns, v)| {
+                let c = &v["entities"][1 + 7 + 2]["cylinders"][0]; // gp12_2/link_3
+                (*ns, c["size"]["z"].as_f64().unwrap())
+            })
+            .collect::<Vec<_>>()
+    };
+    let base = lengths(&input());
+    assert_eq!(base.len(), 2);
+    // Stretch GP12_2's J3 → J4 by 1 cm from sample 10 of leg 0 on: one more scene there.
+    let mut inp = input();
+    for s in &mut inp.legs[0].samples[10..] {
+        for p in &mut s.points[1][3..] {
+            p.z += 0.01;
+        }
+    }
+    let got = lengths(&inp);
+    assert_eq!(got.len(), 3);
+    let t10 = (inp.legs[0].samples[10].t * 1e9).round() as u64;
+    assert_eq!(got[1].0, t10);
+    let s = &inp.legs[0].samples[10];
+    assert!((got[1].1 - (s.points[1][3] - s.points[1][2]).norm()).abs() < 1e-15);
+    assert!((got[1].1 - base[0].1).abs() > 0.005);
+    // Below the tolerance (1 µm): nothing resent.
+    let mut inp = input();
+    for s in &mut inp.legs[0].samples[10..] {
+        for p in &mut s.points[1][3..] {
+            p.z += 1e-8;
+        }
+    }
+    assert_eq!(lengths(&inp).len(), 2);
+}
+
+#[test]
+fn non_finite_geometry_is_refused() {
+    let mut inp = input();
+    inp.legs[0].samples[4].points[1][6].y = f64::INFINITY;
+    assert!(matches!(
+        plan::encode(&inp),
+        Err(plan::PlanError::Input { leg: 0, .. })
+    ));
+    let mut inp = input();
+    inp.legs[1].samples[2].t_g_ee[0].translation.x = f64::NAN;
+    assert!(matches!(
+        plan::encode(&inp),
+        Err(plan::PlanError::Input { leg: 1, .. })
+    ));
 }
