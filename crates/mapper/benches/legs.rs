@@ -1,6 +1,6 @@
-//! The embedded mission (all legs, downsampled, slicer on) on 1 and 2 threads: one timed
-//! run of the whole mission each (printed; a criterion loop of it takes minutes), and
-//! criterion medians on the first four legs.
+//! The embedded mission (all 12 legs, downsampled, rescue starts and slicer on) on 1 and 2
+//! threads: criterion medians of the whole mission, after one printed run of each that
+//! lists every piece and checks that both thread counts give bit-identical solutions.
 //!
 //! Run: `cargo bench -p raffaello-mapper --bench legs -- --warm-up-time 1 --measurement-time 3`.
 
@@ -62,14 +62,9 @@ fn benches(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("legs");
     g.sample_size(10);
-    let first: Vec<_> = legs.iter().take(3).cloned().collect();
-    for threads in [1usize, 2] {
-        let s = SolveSettings {
-            threads: Some(threads),
-            ..SolveSettings::default()
-        };
-        g.bench_function(format!("first_3_legs_{threads}_threads"), |b| {
-            b.iter(|| black_box(solve(&f, &first, &s, None)))
+    for (threads, s) in [(1usize, &s1), (2, &s2)] {
+        g.bench_function(format!("whole_mission_{threads}_thread"), |b| {
+            b.iter(|| black_box(solve(&f, &legs, s, None)))
         });
     }
     g.finish();
