@@ -313,6 +313,9 @@ impl ElasticQp<'_> {
     /// the whole QP at the same objective. With 3 variables only a few rows are ever active,
     /// so the QPs Clarabel sees stay a few dozen rows where the SQP screens hundreds.
     ///
+    /// Rows violated everywhere in the box never reach Clarabel: their penalty term is linear
+    /// there and joins the gradient (multiplier ρ).
+    ///
     /// Slacks and objective are recomputed from the step: `tⱼ = cⱼ + aⱼᵀd` where that exceeds
     /// the row's tolerance (`ROW_TOLERANCE · (1 + |cⱼ|)`, the interior point's accuracy),
     /// else 0, so rows that hold report exactly 0 rather than solver noise (which ρ would
@@ -325,6 +328,59 @@ impl ElasticQp<'_> {
         if self.bad_data() {
             return QpOutcome::Failed(QpFailure::BadData);
         }
+        // A row violated everywhere in the box keeps slack cⱼ + aⱼᵀd > 0 and multiplier ρ at
+        // any step: its term ρ max(0, cⱼ + aⱼᵀd) is linear there, so it moves into the
+        // gradient (g + ρ aⱼ) and never reaches Clarabel. Far from feasibility most violated
+        // rows are of this kind.
+        let m = self.rows.len();
+        let always: Vec<bool> = (0..m).map(|j| self.lowest(j) > 0.0).collect();
+        if !always.contains(&true) {
+            return self.solve_working_set();
+        }
+        let mut gradient = *self.gradient;
+        let mut keep = Vec::with_capacity(m);
+        let mut rows = Vec::with_capacity(m);
+        let mut values = Vec::with_capacity(m);
+        for (j, &linear) in always.iter().enumerate() {
+            if linear {
+                for i in 0..3 {
+                    gradient[i] += self.penalty * self.rows[j][i];
+                }
+            } else {
+                keep.push(j);
+                rows.push(self.rows[j]);
+                values.push(self.values[j]);
+            }
+        }
+        let reduced = ElasticQp {
+            gradient: &gradient,
+            rows: &rows,
+            values: &values,
+            ..*self
+        };
+        reduced.solve_working_set().map(|st| {
+            let mut multipliers: Vec<f64> = always
+                .iter()
+                .map(|&linear| if linear { self.penalty } else { 0.0 })
+                .collect();
+            for (k, &j) in keep.iter().enumerate() {
+                multipliers[j] = st.multipliers[k];
+            }
+            self.tidy(ElasticStep { multipliers, ..st }, None)
+        })
+    }
+
+    /// The least value row j's linearisation takes in the box.
+    fn lowest(&self, j: usize) -> f64 {
+        let a = &self.rows[j];
+        let low: f64 = (0..3)
+            .map(|i| (a[i] * self.lower[i]).min(a[i] * self.upper[i]))
+            .sum();
+        self.values[j] + low
+    }
+
+    /// Constraint generation on rows that may hold somewhere in the box.
+    fn solve_working_set(&self) -> QpOutcome<ElasticStep> {
         let m = self.rows.len();
         if m <= WORKING_SET_FIRST {
             return self.solve_set().map(|st| self.tidy(st, None));
