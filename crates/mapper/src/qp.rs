@@ -343,8 +343,8 @@ impl ElasticQp<'_> {
         let mut values = Vec::with_capacity(m);
         for (j, &linear) in always.iter().enumerate() {
             if linear {
-                for i in 0..3 {
-                    gradient[i] += self.penalty * self.rows[j][i];
+                for (g, a) in gradient.iter_mut().zip(&self.rows[j]) {
+                    *g += self.penalty * a;
                 }
             } else {
                 keep.push(j);

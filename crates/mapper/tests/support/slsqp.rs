@@ -16,17 +16,17 @@ use mapper::legs::{downsample_indices, LegProblem, SolveSettings};
 use mapper::sqp::Problem;
 
 /// What SLSQP ended with.
-pub struct Slsqp {
+pub(crate) struct Slsqp {
     /// Final x (x₁ wrapped into the facility's range).
-    pub x: [f64; 3],
+    pub(crate) x: [f64; 3],
     /// Problem evaluations (finite differences included).
-    pub evals: usize,
+    pub(crate) evals: usize,
     /// NLopt's status or error, as text.
-    pub status: String,
+    pub(crate) status: String,
 }
 
 /// Cost and largest raw constraint value (no backoff) at x on every sample of the leg.
-pub fn full_leg(f: &Facility, leg: &Leg, s: &SolveSettings, x: &[f64; 3]) -> (f64, f64) {
+pub(crate) fn full_leg(f: &Facility, leg: &Leg, s: &SolveSettings, x: &[f64; 3]) -> (f64, f64) {
     let core = MapperCore::new(f, leg).expect("core");
     let cons = Constraints::new(f, core.robots(), s.collision).expect("constraints");
     let mut full = LegProblem::new(&core, &cons, None, s.cost);
@@ -50,7 +50,7 @@ struct Cache<'c, 'a> {
 
 /// SLSQP on the leg problem our SQP solves (`s.downsample` samples, backoff = feasibility
 /// tolerance) from `x0`.
-pub fn slsqp(f: &Facility, leg: &Leg, s: &SolveSettings, x0: [f64; 3]) -> Slsqp {
+pub(crate) fn slsqp(f: &Facility, leg: &Leg, s: &SolveSettings, x0: [f64; 3]) -> Slsqp {
     let core = MapperCore::new(f, leg).expect("core");
     let cons = Constraints::new(f, core.robots(), s.collision).expect("constraints");
     let idx = s
