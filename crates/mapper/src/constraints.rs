@@ -38,6 +38,16 @@
 //!   end, so the plane rows stay per point with ρ_p the largest radius of the capsules meeting
 //!   at p; the phase rows subtract the angular radius of the capsules at each point. The same
 //!   margins δ apply to surface distances, which is conservative with respect to the thesis.
+//!
+//! # Continuous-time proofs (plan verification)
+//!
+//! [`Constraints::row_upper_bounds`] bounds every row over a piece of the cubic Hermite motion
+//! between two plan samples (exact joint extremes; for the geometric rows the value at the
+//! piece's midpoint plus a motion bound, per joint point from the kinematic chain:
+//! [`joint_point_motion`]); [`Constraints::certify_interval`] and
+//! [`Constraints::unproved_instants`] turn them into proofs, the latter bisecting the pieces it
+//! cannot prove. The derivations are at those items; `tests/constraints_motion_bounds.rs`
+//! checks them against FK and dense sampling.
 
 use std::fmt;
 
@@ -312,6 +322,8 @@ enum Backend {
 pub struct Constraints {
     model: CollisionModel,
     rows: usize,
+    /// Family and index within it of every row ([`family_of`], looked up once).
+    table: Vec<(Family, usize)>,
     lower: [Joints; 2],
     upper: [Joints; 2],
     speed: [Joints; 2],
@@ -398,9 +410,14 @@ impl Constraints {
         {
             return Err(ConstraintError::Facility("margins or lamp"));
         }
+        let table = families(model)
+            .into_iter()
+            .flat_map(|(f, n)| (0..n).map(move |i| (f, i)))
+            .collect();
         Ok(Constraints {
             model,
             rows: rows_per_sample(model),
+            table,
             lower: [robots[0].limits.lower, robots[1].limits.lower],
             upper: [robots[0].limits.upper, robots[1].limits.upper],
             speed: [robots[0].limits.speed, robots[1].limits.speed],
@@ -733,7 +750,7 @@ impl Constraints {
         self.values(st, vals, backend)?;
         for (row, &v) in vals.iter().enumerate() {
             if v > 0.0 || v.is_nan() {
-                if let Some((family, index)) = family_of(self.model, row) {
+                if let Some(&(family, index)) = self.table.get(row) {
                     out.push(Violation {
                         family,
                         index,
@@ -748,21 +765,12 @@ impl Constraints {
 
     /// Whether no state of the cubic Hermite motion from `(q0, q̇0)` to `(q1, q̇1)` over `h`
     /// seconds can violate any row, proved without sampling it (continuous time, both
-    /// robots):
+    /// robots): every bound of [`Constraints::row_upper_bounds`] over the whole interval is at
+    /// most −[`PROOF_TOL`].
     ///
-    /// - joint-limit and speed rows: the exact extremes of each joint's cubic and of its
-    ///   quadratic rate over the interval;
-    /// - every other row from its closed-form value at the start and a bound on how far any
-    ///   point of a robot can move: with `Δⱼ = max |qⱼ(s) − qⱼ(0)|` (exact, from the cubic's
-    ///   extremes) and `L` the length of the chain plus tool (an upper bound of the distance
-    ///   from any joint axis to any point of the links), every point moves at most
-    ///   `D = L Σⱼ Δⱼ` (the position is `L`-Lipschitz in each joint angle). Plane, lamp and
-    ///   capsule distances change by at most `D` per robot involved, the reach margin by `2D`,
-    ///   the no-shadow angle by the turn of its two directions (`asin(e/ℓ)` for a vector of
-    ///   length ℓ whose ends move by `e`) plus the change of the angular radius term.
-    ///
-    /// `false` only means "not proved": the caller then samples the interval. A `true` is a
-    /// guarantee for every instant, stronger than sampling at the controller rate.
+    /// `false` only means "not proved": the caller then samples the interval, or splits it
+    /// ([`Constraints::unproved_instants`]). A `true` is a guarantee for every instant,
+    /// stronger than sampling at the controller rate.
     ///
     /// # Errors
     /// Kinematic errors (non-finite input).
@@ -776,78 +784,213 @@ impl Constraints {
         if !(h > 0.0 && h.is_finite()) {
             return Ok(false);
         }
-        let mut motion = [0.0; 2];
-        for r in 0..2 {
-            let (q0, qd0) = start[r];
-            let (q1, qd1) = end[r];
-            let mut sum = 0.0;
-            for j in 0..6 {
-                let (lo, hi, vmax) = hermite_extremes(q0[j], qd0[j], q1[j], qd1[j], h);
-                if !(hi - self.upper[r][j] + self.d_theta <= 0.0
-                    && -lo + self.lower[r][j] + self.d_theta <= 0.0
-                    && vmax - self.speed[r][j] + self.d_theta_dot <= 0.0)
-                {
-                    return Ok(false);
-                }
-                sum += (hi - q0[j]).max(q0[j] - lo);
-            }
-            let l: f64 = gp12_kin::LINKS
-                .iter()
-                .map(|v| nalgebra::Vector3::from(*v).norm())
-                .sum::<f64>()
-                + robots[r].t_j6_ee.translation.vector.norm();
-            motion[r] = l * sum;
+        let mut buf = [0.0; 256];
+        let bounds = &mut buf[..self.rows];
+        self.row_upper_bounds(robots, start, end, h, [0.0, 1.0], bounds)?;
+        Ok(proved(bounds))
+    }
+
+    /// Upper bounds of every row over the piece `[sa, sb]` (fractions of the interval, `0 ≤ sa
+    /// ≤ sb ≤ 1`) of the cubic Hermite motion from `start` to `end` over `h` seconds: no state
+    /// of the piece has a row value above its bound (row order of
+    /// [`Constraints::rows_per_sample`]; `+∞` where no bound is available, NaN propagates).
+    ///
+    /// - Joint-limit and speed rows: the exact extremes of each joint's cubic and of its
+    ///   quadratic rate over the piece.
+    /// - Every other row: its closed-form value at the piece's midpoint `s_m` plus how much it
+    ///   can grow while each joint stays within `Δⱼ = max |qⱼ(s) − qⱼ(s_m)|` (exact, from the
+    ///   cubic's extremes) of its midpoint angle. [`joint_point_motion`] bounds the motion
+    ///   `δₖ` of each joint point; a capsule moves at most the larger motion of its two ends
+    ///   (every point of a segment is a convex combination of its ends), so a capsule–capsule
+    ///   or capsule–lamp distance drops by at most the sum of the two capsules' motions, a
+    ///   point–plane distance by `δₖ` or by the same sum with the S term scaled by `|n × ω_S|`
+    ///   (the S axis `ω_S` is fixed and `∂(n·p)/∂θ_S = (n × ω_S)·(p − p_J1)`, at most `|n ×
+    ///   ω_S|` times the point's distance from the axis: 0 for the floor and ceiling of an
+    ///   upright robot), the reach margin (1-Lipschitz in the J2–wrist-centre distance, which
+    ///   only U and R change) by `Σ_{m=U,R} A_m Δ_m` with `A_m` the bound of the wrist
+    ///   centre's distance from axis `m`, and the no-shadow angle by the turn of its two
+    ///   directions (`asin(e/ℓ)` for a vector of length ℓ whose ends move by `e`) plus the
+    ///   range of the angular-radius term. Each of these changes is bounded both ways, so the
+    ///   value at the midpoint less the bound is a lower bound (used to stop splitting pieces
+    ///   that are violated throughout).
+    ///
+    /// All bounds are in real arithmetic; the rounding of the computed values (≈ 1e-15) is
+    /// covered by [`PROOF_TOL`] when the bounds are used as a proof.
+    ///
+    /// # Errors
+    /// Wrong output length, kinematic errors (non-finite input).
+    pub fn row_upper_bounds(
+        &self,
+        robots: &[Gp12; 2],
+        start: [(&Joints, &Joints); 2],
+        end: [(&Joints, &Joints); 2],
+        h: f64,
+        piece: [f64; 2],
+        out: &mut [f64],
+    ) -> Result<(), ConstraintError> {
+        let mut lower = [0.0; 256];
+        let n = out.len().min(256);
+        self.piece_bounds(robots, (start, end, h), piece, out, &mut lower[..n])
+    }
+
+    /// [`Constraints::row_upper_bounds`] into `out`, and lower bounds of the rows over the
+    /// piece into `lower` (the value at the midpoint less the same bound, which holds both
+    /// ways for every row but the joint ones; the exact minimum for the joint-limit rows, −∞
+    /// for the speed rows).
+    fn piece_bounds(
+        &self,
+        robots: &[Gp12; 2],
+        (start, end, h): Motion2<'_>,
+        piece: [f64; 2],
+        out: &mut [f64],
+        lower: &mut [f64],
+    ) -> Result<(), ConstraintError> {
+        if out.len() != self.rows || lower.len() != self.rows {
+            return Err(ConstraintError::Length {
+                got: out.len(),
+                expected: self.rows,
+            });
         }
-        // Closed-form values and points at the start.
-        let (pts, reach) = physical_points(robots, [start[0].0, start[1].0])?;
+        let [sa, sb] = piece;
+        if !(h > 0.0 && h.is_finite() && 0.0 <= sa && sa <= sb && sb <= 1.0) {
+            out.fill(f64::INFINITY);
+            lower.fill(f64::NEG_INFINITY);
+            return Ok(());
+        }
+        let sm = 0.5 * (sa + sb);
+        let mut qm = [[0.0; 6]; 2];
+        let mut qdm = [[0.0; 6]; 2];
+        let mut ext = [[(0.0, 0.0, 0.0); 6]; 2];
+        let mut delta = [[0.0; 6]; 2];
+        for r in 0..2 {
+            let ((q0, qd0), (q1, qd1)) = (start[r], end[r]);
+            (qm[r], qdm[r]) = hermite_state(q0, qd0, q1, qd1, h, sm);
+            for j in 0..6 {
+                let e = Cubic::new(q0[j], qd0[j], q1[j], qd1[j], h).extremes(sa, sb);
+                ext[r][j] = e;
+                delta[r][j] = (e.1 - qm[r][j]).max(qm[r][j] - e.0).max(0.0);
+            }
+        }
+        let mut pts = [[Point3::origin(); 7]; 2];
+        let mut reach = [0.0; 2];
+        let mut motion = [Motion::default(); 2];
+        let mut first = [[0.0; 6]; 2];
+        let planes = [
+            &self.floor,
+            &self.ceiling,
+            &self.walls[0],
+            &self.walls[1],
+            &self.walls[2],
+            &self.walls[3],
+        ];
+        for r in 0..2 {
+            let (points, m) = Motion::at(&robots[r], &qm[r], &delta[r])?;
+            pts[r] = points;
+            reach[r] = wrist_reach_margin(&points);
+            motion[r] = m;
+            let s_axis = robots[r].t_g_b.rotation * Vector3::z();
+            for (f, p) in first[r].iter_mut().zip(planes) {
+                *f = p.normal.cross(&s_axis).norm();
+            }
+        }
         let st = [0, 1].map(|i| RobotState {
-            q: start[i].0,
-            qdot: start[i].1,
+            q: &qm[i],
+            qdot: &qdm[i],
             reach_margin: reach[i],
             points: &pts[i],
         });
-        let mut buf = [0.0; 256];
-        let vals = &mut buf[..self.rows];
-        self.values(st, vals, Backend::Analytic)?;
-        let [d0, d1] = motion;
+        self.values(st, out, Backend::Analytic)?;
         let t = pts[1][6];
-        for (row, &v) in vals.iter().enumerate() {
-            let Some((family, index)) = family_of(self.model, row) else {
-                return Ok(false);
-            };
+        let [m0, m1] = &motion;
+        for ((o, l), &(family, index)) in out.iter_mut().zip(lower.iter_mut()).zip(&self.table) {
             let bound = match family {
-                Family::JointUpper { .. } | Family::JointLower { .. } | Family::Speed { .. } => {
-                    continue
+                Family::JointUpper { robot } => {
+                    let (lo, hi, _) = ext[robot][index];
+                    *o = hi - self.upper[robot][index] + self.d_theta;
+                    *l = lo - self.upper[robot][index] + self.d_theta;
+                    continue;
                 }
-                Family::Reach { robot } => 2.0 * motion[robot],
-                Family::FloorEe { robot }
-                | Family::FloorJ5 { robot }
-                | Family::Walls { robot }
-                | Family::Ceiling { robot } => motion[robot],
-                Family::Lamp => d0.max(d1),
-                Family::RobotRobot => d0 + d1,
+                Family::JointLower { robot } => {
+                    let (lo, hi, _) = ext[robot][index];
+                    *o = -lo + self.lower[robot][index] + self.d_theta;
+                    *l = -hi + self.lower[robot][index] + self.d_theta;
+                    continue;
+                }
+                Family::Speed { robot } => {
+                    *o = ext[robot][index].2 - self.speed[robot][index] + self.d_theta_dot;
+                    *l = f64::NEG_INFINITY;
+                    continue;
+                }
+                Family::Reach { robot } => motion[robot].reach,
+                Family::FloorEe { robot } => motion[robot].plane(6, first[robot][0]),
+                Family::FloorJ5 { robot } => motion[robot].plane(4, first[robot][0]),
+                Family::Ceiling { robot } => motion[robot].plane(index, first[robot][1]),
+                Family::Walls { robot } => {
+                    motion[robot].plane(index % 7, first[robot][2 + index / 7])
+                }
+                Family::RobotRobot => match self.model {
+                    CollisionModel::JointPoints => m0.point[index / 7] + m1.point[index % 7],
+                    CollisionModel::Capsules => m0.capsule(index / 8) + m1.capsule(index % 8),
+                },
+                Family::Lamp => match self.model {
+                    CollisionModel::JointPoints => m0.point[index],
+                    CollisionModel::Capsules => motion[index / 16].capsule((index % 16) / 2),
+                },
                 Family::Phase => {
                     let b = pts[0][index] - t;
-                    let (lb, eb) = (b.norm(), d0 + d1);
-                    let (ll, el) = ((self.lamp - t).norm(), d1);
+                    let (lb, eb) = (b.norm(), m0.point[index] + m1.point[6]);
+                    let (ll, el) = ((self.lamp - t).norm(), m1.point[6]);
                     let rad = self.point_radii[0][index];
                     if !(lb - eb > rad && lb > eb && ll > el) {
-                        return Ok(false);
-                    }
-                    let turn = (eb / lb).asin() + (el / ll).asin();
-                    let radius = if rad > 0.0 {
-                        (rad / (lb - eb)).asin() - (rad / (lb + eb)).asin()
+                        f64::INFINITY
                     } else {
-                        0.0
-                    };
-                    turn + radius
+                        let turn = (eb / lb).asin() + (el / ll).asin();
+                        let radius = if rad > 0.0 {
+                            (rad / (lb - eb)).asin() - (rad / (lb + eb)).asin()
+                        } else {
+                            0.0
+                        };
+                        turn + radius
+                    }
                 }
             };
-            if (v + bound).is_nan() || v + bound > 0.0 {
-                return Ok(false);
-            }
+            *l = *o - bound;
+            *o += bound;
         }
-        Ok(true)
+        Ok(())
+    }
+
+    /// The instants of the cubic Hermite motion from `start` to `end` over `h` seconds that
+    /// the continuous-time proof does not cover, as increasing, disjoint index ranges into
+    /// `fracs` (the instants as fractions of the interval, increasing, in `(0, 1]`), appended
+    /// to `out`.
+    ///
+    /// The whole interval is offered to the proof of [`Constraints::certify_interval`]; a
+    /// piece that is not proved is bisected and its halves offered again, down to pieces of
+    /// [`LEAF_INSTANTS`] instants, which are left to the caller to sample. Every instant not
+    /// returned lies in a piece proved for every instant ([`Constraints::row_upper_bounds`] ≤
+    /// −[`PROOF_TOL`] on every row), so sampling only the returned instants finds exactly the
+    /// violations sampling all of them finds. A piece whose state cannot be evaluated
+    /// (non-finite) is left unproved.
+    pub fn unproved_instants(
+        &self,
+        robots: &[Gp12; 2],
+        start: [(&Joints, &Joints); 2],
+        end: [(&Joints, &Joints); 2],
+        h: f64,
+        fracs: &[f64],
+        out: &mut Vec<std::ops::Range<usize>>,
+    ) {
+        let mut upper = [0.0; 256];
+        let mut lower = [0.0; 256];
+        let task = Bisection {
+            c: self,
+            robots,
+            motion: (start, end, h),
+            fracs,
+        };
+        let bufs = (&mut upper[..self.rows], &mut lower[..self.rows]);
+        task.run([0.0, 1.0], 0..fracs.len(), 0, bufs, out);
     }
 
     /// Values of one state with parry distances (the check path), for tests and reports.
@@ -911,47 +1054,247 @@ pub fn hermite_state(
     (q, qd)
 }
 
-/// Range `[min, max]` of a joint and the largest |rate| over the cubic Hermite motion from
-/// `(q0, v0)` to `(q1, v1)` in `h` seconds: the cubic's extremes are at the ends or at the
-/// roots of its derivative, the quadratic rate's at the ends or its vertex.
-fn hermite_extremes(q0: f64, v0: f64, q1: f64, v1: f64, h: f64) -> (f64, f64, f64) {
-    // q(s) = a0 + a1 s + a2 s² + a3 s³, s ∈ [0, 1].
-    let a1 = h * v0;
-    let a2 = -3.0 * q0 - 2.0 * h * v0 + 3.0 * q1 - h * v1;
-    let a3 = 2.0 * q0 + h * v0 - 2.0 * q1 + h * v1;
-    let q = |s: f64| q0 + s * (a1 + s * (a2 + s * a3));
-    let rate = |s: f64| (a1 + s * (2.0 * a2 + s * 3.0 * a3)) / h;
-    let (mut lo, mut hi) = (q0.min(q1), q0.max(q1));
-    let mut vmax = v0.abs().max(v1.abs());
-    let mut visit = |s: f64| {
-        if s > 0.0 && s < 1.0 {
-            let v = q(s);
-            lo = lo.min(v);
-            hi = hi.max(v);
+/// Safety margin of the continuous-time proofs, in the row's unit (m, rad or rad/s): a row is
+/// proved over a piece only when its bound is at most `−PROOF_TOL`. Far above the rounding of
+/// the computed values and bounds (≈ 1e-15, so a proved piece stays proved for the states the
+/// verifier would compute at its instants) and far below every margin.
+pub const PROOF_TOL: f64 = 1e-9;
+
+/// Pieces of at most this many instants are not split further by
+/// [`Constraints::unproved_instants`]: sampling them costs about what one more proof does.
+pub const LEAF_INSTANTS: usize = 2;
+
+/// Bisection depth limit of [`Constraints::unproved_instants`] (pieces of 2⁻³² of the
+/// interval; only reached by pathological inputs).
+const MAX_DEPTH: u32 = 32;
+
+/// Whether every bound is at most `−PROOF_TOL` (NaN is not).
+fn proved(bounds: &[f64]) -> bool {
+    bounds.iter().all(|b| *b <= -PROOF_TOL)
+}
+
+/// The recursion of [`Constraints::unproved_instants`].
+struct Bisection<'a> {
+    c: &'a Constraints,
+    robots: &'a [Gp12; 2],
+    motion: Motion2<'a>,
+    fracs: &'a [f64],
+}
+
+/// Both robots' start and end states `(q, q̇)` and the duration of an interval.
+type Motion2<'a> = (
+    [(&'a Joints, &'a Joints); 2],
+    [(&'a Joints, &'a Joints); 2],
+    f64,
+);
+
+impl Bisection<'_> {
+    /// Covers the instants `idx` (those with fractions in `(sa, sb]`) of the piece. A piece
+    /// that is neither proved nor split is left to sampling; so is one where some row is
+    /// certainly violated at every instant (its lower bound is positive): splitting it would
+    /// only cost proofs that fail.
+    fn run(
+        &self,
+        piece: [f64; 2],
+        idx: std::ops::Range<usize>,
+        depth: u32,
+        (upper, lower): (&mut [f64], &mut [f64]),
+        out: &mut Vec<std::ops::Range<usize>>,
+    ) {
+        if idx.is_empty() {
+            return;
         }
-    };
-    // Roots of 3 a3 s² + 2 a2 s + a1.
-    let (a, b, c) = (3.0 * a3, 2.0 * a2, a1);
-    if a.abs() > 1e-300 {
-        let disc = b * b - 4.0 * a * c;
-        if disc >= 0.0 {
-            let sq = disc.sqrt();
-            visit((-b - sq) / (2.0 * a));
-            visit((-b + sq) / (2.0 * a));
+        if idx.len() > LEAF_INSTANTS && depth < MAX_DEPTH {
+            let ok = self
+                .c
+                .piece_bounds(self.robots, self.motion, piece, upper, lower)
+                .is_ok();
+            if ok && proved(upper) {
+                return;
+            }
+            if ok && !lower.iter().any(|l| *l > 0.0) {
+                let mid = 0.5 * (piece[0] + piece[1]);
+                let cut = idx.start + self.fracs[idx.clone()].partition_point(|&f| f <= mid);
+                let (a, b) = ([piece[0], mid], [mid, piece[1]]);
+                self.run(a, idx.start..cut, depth + 1, (upper, lower), out);
+                self.run(b, cut..idx.end, depth + 1, (upper, lower), out);
+                return;
+            }
         }
-    } else if b.abs() > 1e-300 {
-        visit(-c / b);
-    }
-    if a.abs() > 1e-300 {
-        let s = -b / (2.0 * a);
-        if s > 0.0 && s < 1.0 {
-            vmax = vmax.max(rate(s).abs());
+        match out.last_mut() {
+            Some(last) if last.end == idx.start => last.end = idx.end,
+            _ => out.push(idx),
         }
     }
-    if !(lo.is_finite() && hi.is_finite() && vmax.is_finite()) {
-        return (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
+}
+
+/// One joint's cubic Hermite motion over an interval of `h` seconds as a polynomial in the
+/// fraction `s ∈ [0, 1]`: `q(s) = a0 + a1 s + a2 s² + a3 s³`.
+#[derive(Clone, Copy, Debug)]
+struct Cubic {
+    a: [f64; 4],
+    h: f64,
+}
+
+impl Cubic {
+    /// From `(q0, v0)` to `(q1, v1)` in `h` seconds.
+    fn new(q0: f64, v0: f64, q1: f64, v1: f64, h: f64) -> Cubic {
+        let a1 = h * v0;
+        let a2 = -3.0 * q0 - 2.0 * h * v0 + 3.0 * q1 - h * v1;
+        let a3 = 2.0 * q0 + h * v0 - 2.0 * q1 + h * v1;
+        Cubic {
+            a: [q0, a1, a2, a3],
+            h,
+        }
     }
-    (lo, hi, vmax)
+
+    fn q(&self, s: f64) -> f64 {
+        let [a0, a1, a2, a3] = self.a;
+        a0 + s * (a1 + s * (a2 + s * a3))
+    }
+
+    fn rate(&self, s: f64) -> f64 {
+        let [_, a1, a2, a3] = self.a;
+        (a1 + s * (2.0 * a2 + s * 3.0 * a3)) / self.h
+    }
+
+    /// `(min, max)` of the joint and the largest |rate| over `[sa, sb]`: the cubic's extremes
+    /// are at the ends or at the roots of its derivative, the quadratic rate's at the ends or
+    /// at its vertex. Non-finite input gives `(−∞, +∞, +∞)`.
+    fn extremes(&self, sa: f64, sb: f64) -> (f64, f64, f64) {
+        let [_, a1, a2, a3] = self.a;
+        let (qa, qb) = (self.q(sa), self.q(sb));
+        let (mut lo, mut hi) = (qa.min(qb), qa.max(qb));
+        let mut vmax = self.rate(sa).abs().max(self.rate(sb).abs());
+        let mut visit = |s: f64| {
+            if s > sa && s < sb {
+                let v = self.q(s);
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        };
+        // Roots of 3 a3 s² + 2 a2 s + a1, by the cancellation-free form of the formula.
+        let (a, b, c) = (3.0 * a3, 2.0 * a2, a1);
+        if a != 0.0 {
+            let disc = b * b - 4.0 * a * c;
+            if disc >= 0.0 {
+                let k = -0.5 * (b + b.signum() * disc.sqrt());
+                if k != 0.0 {
+                    visit(k / a);
+                    visit(c / k);
+                } else {
+                    // b = 0 and disc = 0: the double root 0.
+                    visit(0.0);
+                }
+            }
+            let s = -b / (2.0 * a);
+            if s > sa && s < sb {
+                vmax = vmax.max(self.rate(s).abs());
+            }
+        } else if b != 0.0 {
+            visit(-c / b);
+        }
+        if !(lo.is_finite() && hi.is_finite() && vmax.is_finite()) {
+            return (f64::NEG_INFINITY, f64::INFINITY, f64::INFINITY);
+        }
+        (lo, hi, vmax)
+    }
+}
+
+/// How far the joint points of one robot can move while every joint j stays within `Δⱼ` of a
+/// reference configuration (see [`joint_point_motion`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct Motion {
+    /// Bound of the displacement of J1..J6, EE, m.
+    point: [f64; 7],
+    /// The terms of the sum bound (before the cap of `point`) due to the first joint (S) and
+    /// to the others, m.
+    first: [f64; 7],
+    rest: [f64; 7],
+    /// Bound of the change of the J2–wrist-centre distance, m.
+    reach: f64,
+}
+
+impl Motion {
+    /// The joint points at `q` and the motion bounds around it.
+    fn at(
+        robot: &Gp12,
+        q: &Joints,
+        delta: &Joints,
+    ) -> Result<([Point3<f64>; 7], Motion), ConstraintError> {
+        let points = fk(robot, q).map_err(ConstraintError::Kinematics)?.points;
+        let j = gp12_kin::jacobian(robot, q).map_err(ConstraintError::Kinematics)?;
+        let axes: [Vector3<f64>; 6] =
+            std::array::from_fn(|i| Vector3::new(j[(0, i)], j[(1, i)], j[(2, i)]));
+        // Segment lengths: J(m) → J(m+1) is the link offset l_{m+1}, J6 → EE the tool.
+        let length: [f64; 7] = std::array::from_fn(|m| match m {
+            0 => 0.0,
+            6 => robot.t_j6_ee.translation.vector.norm(),
+            m => Vector3::from(robot.links[m]).norm(),
+        });
+        // arm[i][k]: bound of the distance of point k from axis i over the box.
+        let mut arm = [[0.0f64; 7]; 6];
+        let mut m = Motion::default();
+        for k in 1..7 {
+            for i in (0..k).rev() {
+                let chain: f64 = length[i + 1..=k].iter().sum();
+                let here = axes[i].cross(&(points[k] - points[i])).norm();
+                let drift: f64 = (i + 1..k).map(|n| arm[n][k] * delta[n]).sum();
+                arm[i][k] = chain.min(here + drift);
+            }
+            let span: f64 = length[1..=k].iter().sum();
+            m.first[k] = arm[0][k] * delta[0];
+            m.rest[k] = (1..k).map(|i| arm[i][k] * delta[i]).sum();
+            m.point[k] = (m.first[k] + m.rest[k]).min(2.0 * span);
+        }
+        m.reach = arm[2][4] * delta[2] + arm[3][4] * delta[3];
+        Ok((points, m))
+    }
+
+    /// Motion bound of capsule `k` of [`Constraints::capsules`] (base, six links, payload).
+    fn capsule(&self, k: usize) -> f64 {
+        match k {
+            0 => self.point[0],
+            7 => self.point[6],
+            k => self.point[k - 1].max(self.point[k]),
+        }
+    }
+
+    /// Bound of the change of the distance of point `k` from a plane, `c = |n × ω_S|`.
+    fn plane(&self, k: usize, c: f64) -> f64 {
+        (c.min(1.0) * self.first[k] + self.rest[k]).min(self.point[k])
+    }
+}
+
+/// Upper bounds of how far each joint point J1..J6, EE (of [`gp12_kin::Fk::points`]) of
+/// `robot` can move from where it is at `q`, over every configuration `q'` with `|q'ⱼ − qⱼ| ≤
+/// Δⱼ` (`delta`, rad), m.
+///
+/// # Derivation
+///
+/// Joint i rotates every point after it about its axis, which passes through point `pᵢ`
+/// (J(i+1)), so `|∂pₖ/∂θᵢ| = dist(pₖ, axis i)` for `k > i` and 0 otherwise. Going from `q` to
+/// `q'` one joint at a time stays inside the box, so `|pₖ(q') − pₖ(q)| ≤ Σᵢ Aᵢₖ Δᵢ` with `Aᵢₖ`
+/// any bound of `dist(pₖ, axis i)` over the box. Two such bounds:
+/// - `dist(pₖ, axis i) ≤ |pₖ − pᵢ| ≤` the sum of the segment lengths from `pᵢ` to `pₖ` (link
+///   offsets, tool), for any configuration;
+/// - `dist(pₖ, axis i)` depends only on the joints between (`i < n < k`): the axis is fixed in
+///   link i and the point's position in link i moves at most `Σₙ Aₙₖ Δₙ` (by the same
+///   argument), and a distance from a line is 1-Lipschitz; so `Aᵢₖ = dist at q + Σ_{i<n<k}
+///   Aₙₖ Δₙ`, computed from the last joint backwards (for `n = k − 1` the distance is
+///   constant).
+///
+/// The smaller of the two is used, and the displacement is also at most twice the segment
+/// lengths from the fixed J1 to `pₖ`.
+///
+/// # Errors
+/// Kinematic errors (non-finite input).
+pub fn joint_point_motion(
+    robot: &Gp12,
+    q: &Joints,
+    delta: &Joints,
+) -> Result<[f64; 7], ConstraintError> {
+    Motion::at(robot, q, delta).map(|(_, m)| m.point)
 }
 
 /// A bounding sphere: centre and radius, m.
