@@ -953,20 +953,12 @@ fn shapes_into(entity: &mut foxglove::SceneEntity, shapes: &[Shape]) {
         match &s.kind {
             ShapeKind::Cube { size } => entity.cubes.push(foxglove::Sized {
                 pose,
-                size: foxglove::Vec3 {
-                    x: size[0],
-                    y: size[1],
-                    z: size[2],
-                },
+                size: size.into(),
                 color,
             }),
             ShapeKind::Sphere { size } => entity.spheres.push(foxglove::Sized {
                 pose,
-                size: foxglove::Vec3 {
-                    x: size[0],
-                    y: size[1],
-                    z: size[2],
-                },
+                size: size.into(),
                 color,
             }),
             ShapeKind::Cylinder { diameter, length } => entity.cylinders.push(foxglove::Cylinder {
@@ -989,14 +981,7 @@ fn shapes_into(entity: &mut foxglove::SceneEntity, shapes: &[Shape]) {
                 pose,
                 thickness: *thickness,
                 scale_invariant: false,
-                points: points
-                    .iter()
-                    .map(|q| foxglove::Vec3 {
-                        x: q[0],
-                        y: q[1],
-                        z: q[2],
-                    })
-                    .collect(),
+                points: points.iter().map(foxglove::Vec3::from).collect(),
                 color,
                 colors: foxglove::Empty::default(),
                 indices: foxglove::Empty::default(),

@@ -129,6 +129,16 @@ impl From<&Vector3<f64>> for Vec3 {
     }
 }
 
+impl From<&[f64; 3]> for Vec3 {
+    fn from(v: &[f64; 3]) -> Self {
+        Self {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+        }
+    }
+}
+
 /// `foxglove.Quaternion`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub(super) struct Quat {
