@@ -1232,22 +1232,19 @@ impl Motion {
             6 => robot.t_j6_ee.translation.vector.norm(),
             m => Vector3::from(robot.links[m]).norm(),
         });
-        // arm[i][k]: bound of the distance of point k from axis i over the box.
-        let mut arm = [[0.0f64; 7]; 6];
+        // What turning joint i alone by up to Δᵢ about its axis at q moves point k.
+        let chord = |i: usize, k: usize| {
+            let arm = axes[i].cross(&(points[k] - points[i])).norm();
+            2.0 * (0.5 * delta[i].abs().min(std::f64::consts::PI)).sin() * arm
+        };
         let mut m = Motion::default();
         for k in 1..7 {
-            for i in (0..k).rev() {
-                let chain: f64 = length[i + 1..=k].iter().sum();
-                let here = axes[i].cross(&(points[k] - points[i])).norm();
-                let drift: f64 = (i + 1..k).map(|n| arm[n][k] * delta[n]).sum();
-                arm[i][k] = chain.min(here + drift);
-            }
             let span: f64 = length[1..=k].iter().sum();
-            m.first[k] = arm[0][k] * delta[0];
-            m.rest[k] = (1..k).map(|i| arm[i][k] * delta[i]).sum();
+            m.first[k] = chord(0, k);
+            m.rest[k] = (1..k).map(|i| chord(i, k)).sum();
             m.point[k] = (m.first[k] + m.rest[k]).min(2.0 * span);
         }
-        m.reach = arm[2][4] * delta[2] + arm[3][4] * delta[3];
+        m.reach = chord(2, 4) + chord(3, 4);
         Ok((points, m))
     }
 
@@ -1272,20 +1269,21 @@ impl Motion {
 ///
 /// # Derivation
 ///
-/// Joint i rotates every point after it about its axis, which passes through point `pᵢ`
-/// (J(i+1)), so `|∂pₖ/∂θᵢ| = dist(pₖ, axis i)` for `k > i` and 0 otherwise. Going from `q` to
-/// `q'` one joint at a time stays inside the box, so `|pₖ(q') − pₖ(q)| ≤ Σᵢ Aᵢₖ Δᵢ` with `Aᵢₖ`
-/// any bound of `dist(pₖ, axis i)` over the box. Two such bounds:
-/// - `dist(pₖ, axis i) ≤ |pₖ − pᵢ| ≤` the sum of the segment lengths from `pᵢ` to `pₖ` (link
-///   offsets, tool), for any configuration;
-/// - `dist(pₖ, axis i)` depends only on the joints between (`i < n < k`): the axis is fixed in
-///   link i and the point's position in link i moves at most `Σₙ Aₙₖ Δₙ` (by the same
-///   argument), and a distance from a line is 1-Lipschitz; so `Aᵢₖ = dist at q + Σ_{i<n<k}
-///   Aₙₖ Δₙ`, computed from the last joint backwards (for `n = k − 1` the distance is
-///   constant).
+/// Let `A = pₖ(q)` and `Yₘ` the point with joints before m at `q` and joints from m on at
+/// `q'` (so `Y₁ = pₖ(q')`, `Y₇ = A`). Axis m depends only on the joints before it, so
+/// `Yₘ = Rₘ Yₘ₊₁` with `Rₘ` the rotation by `q'ₘ − qₘ` about axis m *as it is at q* (it passes
+/// through point `pₘ`, J(m+1)). Rotations are isometries, so
+/// `|Yₘ − A| ≤ |Rₘ Yₘ₊₁ − Rₘ A| + |Rₘ A − A| = |Yₘ₊₁ − A| + 2 sin(|Δₘ|/2) · dist(A, axis m)`,
+/// and by induction `|pₖ(q') − pₖ(q)| ≤ Σₘ 2 sin(min(Δₘ, π)/2) · dist(pₖ(q), axisₘ(q))`: only
+/// distances at q appear (a point that swings away from an axis inside the box costs nothing
+/// extra, since it is the same rotation of a point at a different place). The displacement
+/// is also at most twice the segment lengths (link offsets, tool) from the fixed J1 to `pₖ`.
 ///
-/// The smaller of the two is used, and the displacement is also at most twice the segment
-/// lengths from the fixed J1 to `pₖ`.
+/// The same chain gives the splits used for planes and reach: for a plane with unit normal
+/// n, `n · (R₁A − A)` is at most `|n × ω_S|` times the first term (`R₁A − A` is
+/// perpendicular to the S axis ω_S) and `n · R₁(Y₂ − A)` at most the rest; the J2–wrist-centre
+/// distance is rigid-motion invariant, so only the U and R terms at the wrist centre count
+/// (B turns about an axis through it).
 ///
 /// # Errors
 /// Kinematic errors (non-finite input).

@@ -354,3 +354,130 @@ fn a_swing_past_a_limit_between_clean_instants_is_never_proved() {
     assert!((bound[row] - 1e-3).abs() < 1e-9, "{}", bound[row]);
     assert!(!c.certify_interval(&rb, refs(&a), refs(&b), h).unwrap());
 }
+
+/// The bound `joint_point_motion` derives, computed independently (from `fk` and
+/// `jacobian` only, uncapped): the distances of point `k` from the six axes, all at the centre
+/// `q` of the box, times the chord `2 sin(min(Δᵢ, π)/2)` of each joint's swing, m.
+///
+/// It holds by telescoping, moving the joints from the base outwards: let `Yₘ` be point `k`
+/// with joints `< m` at `q` and joints `≥ m` at `q'`. Then `Yₘ = Rot(axisₘ(q), q'ₘ − qₘ) Yₘ₊₁`,
+/// because axis m depends only on the joints before it, which are at `q`, so with `A = pₖ(q)`,
+/// `|Yₘ − A| ≤ |Yₘ₊₁ − A| + |Rot A − A|`, and `|Rot A − A| = 2 sin(|q'ₘ − qₘ|/2)·dist(A, axisₘ(q))`.
+fn centre_chord_bound(r: &Gp12, q: &Joints, delta: &Joints, k: usize) -> f64 {
+    let p = fk(r, q).unwrap().points;
+    let jac = gp12_kin::jacobian(r, q).unwrap();
+    (0..k)
+        .map(|i| {
+            let w = Vector3::new(jac[(0, i)], jac[(1, i)], jac[(2, i)]);
+            let chord = 2.0 * (0.5 * delta[i].min(std::f64::consts::PI)).sin();
+            chord * w.cross(&(p[k] - p[i])).norm()
+        })
+        .sum()
+}
+
+#[test]
+fn the_motion_bound_holds_where_the_arms_grow_across_the_box() {
+    // Configurations where a point's distance from an earlier axis grows most inside the box
+    // (the case a bound from distances at the centre alone might seem to miss), for the three
+    // facility robot models and the bare datasheet arm:
+    // - EE, J6 and the wrist centre near the S axis, with L and U swinging ±1 rad and S up to
+    //   ±π, so they move far from the S axis while it turns;
+    // - the elbow folded (the wrist centre within 0.35 m of the L axis), U swinging ±1.2 rad;
+    // - the wrist straight (B near 0, EE near the R axis), B swinging ±1.2 rad under R ±π.
+    // Dense sampling (the 64 corners and 200 random points of each box) checks that no point
+    // moves farther than `joint_point_motion`, which equals `centre_chord_bound` (capped at
+    // twice the chain span), and that the bound is nearly reached (so it is sharp). The
+    // growth is real (the sampled distance from the axis grows by over 0.3 m in most boxes,
+    // by 1.2 m on average near the S axis), and the chord bound still holds, as its proof
+    // says. Checked to fail with the bound halved; an adversarial hill-climb over q and
+    // Δ ≤ 3 rad (scratch, not kept) found the chord bound attained but never exceeded.
+    let f = Facility::raffaello();
+    let models = [
+        f.robot(0, Hemisphere::North),
+        f.robot(1, Hemisphere::North),
+        f.robot(1, Hemisphere::South),
+        Gp12::datasheet(),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(36);
+    let pi = std::f64::consts::PI;
+    // (point, axis whose distance grows, near-threshold, Δ per joint)
+    let families: [(usize, usize, f64, Joints); 5] = [
+        (6, 0, 0.08, [pi, 1.0, 1.0, 0.3, 0.3, 0.3]),
+        (5, 0, 0.08, [2.0, 1.0, 1.0, 0.5, 0.5, 0.0]),
+        (4, 0, 0.08, [1.5, 1.0, 1.0, 0.0, 0.0, 0.0]),
+        (4, 1, 0.35, [0.5, 0.8, 1.2, 0.0, 0.0, 0.0]),
+        (6, 3, 0.03, [0.3, 0.3, 0.3, pi, 1.2, 0.5]),
+    ];
+    let (mut boxes, mut grown, mut sharpest) = (0, 0, 0.0f64);
+    for r in &models {
+        for &(k, axis, near, delta) in &families {
+            let mut found = 0;
+            for _ in 0..4000 {
+                if found == 12 {
+                    break;
+                }
+                let q = rand_q(&mut rng, r);
+                let p = fk(r, &q).unwrap().points;
+                let jac = gp12_kin::jacobian(r, &q).unwrap();
+                let w = Vector3::new(jac[(0, axis)], jac[(1, axis)], jac[(2, axis)]);
+                let here = w.cross(&(p[k] - p[axis])).norm();
+                if here > near {
+                    continue;
+                }
+                found += 1;
+                let bound = joint_point_motion(r, &q, &delta).unwrap();
+                let chord = centre_chord_bound(r, &q, &delta, k);
+                // The cap: twice the segment lengths from J1 to point k.
+                let span: f64 = (1..=k)
+                    .map(|m| match m {
+                        6 => r.t_j6_ee.translation.vector.norm(),
+                        m => Vector3::from(r.links[m]).norm(),
+                    })
+                    .sum();
+                let expected = chord.min(2.0 * span);
+                assert!(
+                    (bound[k] - expected).abs() <= 1e-12 * (1.0 + expected),
+                    "point {k}: joint_point_motion {} vs the chord bound {expected}",
+                    bound[k]
+                );
+                let (mut worst, mut far) = (0.0f64, here);
+                for m in 0..264 {
+                    let qp: Joints = std::array::from_fn(|j| {
+                        let u = if m < 64 {
+                            if (m >> j) & 1 == 1 {
+                                1.0
+                            } else {
+                                -1.0
+                            }
+                        } else {
+                            rng.gen_range(-1.0..1.0)
+                        };
+                        q[j] + u * delta[j]
+                    });
+                    let pp = fk(r, &qp).unwrap().points;
+                    let jp = gp12_kin::jacobian(r, &qp).unwrap();
+                    let wp = Vector3::new(jp[(0, axis)], jp[(1, axis)], jp[(2, axis)]);
+                    far = far.max(wp.cross(&(pp[k] - pp[axis])).norm());
+                    let d = (pp[k] - p[k]).norm();
+                    worst = worst.max(d);
+                    assert!(
+                        d <= bound[k] + 1e-12,
+                        "point {k}: moved {d} > bound {} at {q:?} ± {delta:?}",
+                        bound[k]
+                    );
+                    assert!(
+                        d <= chord + 1e-12,
+                        "point {k}: moved {d} > centre chord bound {chord} at {q:?} ± {delta:?}"
+                    );
+                }
+                boxes += 1;
+                grown += usize::from(far > here + 0.3);
+                sharpest = sharpest.max(worst / chord);
+            }
+            assert!(found >= 3, "point {k} near axis {axis}: {found} found");
+        }
+    }
+    eprintln!("{boxes} boxes, {grown} grown by > 0.3 m, worst/chord up to {sharpest:.3}");
+    assert!(grown * 3 > boxes, "{grown} of {boxes} boxes grow the arm");
+    assert!(sharpest > 0.8, "chord bound reached {sharpest:.3}");
+}
