@@ -90,18 +90,7 @@ fn joint_point_motion_bounds_every_configuration_of_the_box() {
             let p = fk(&r, &q).unwrap().points;
             let mut worst = [0.0f64; 7];
             for m in 0..164 {
-                let qp: Joints = std::array::from_fn(|j| {
-                    let u = if m < 64 {
-                        if (m >> j) & 1 == 1 {
-                            1.0
-                        } else {
-                            -1.0
-                        }
-                    } else {
-                        rng.gen_range(-1.0..1.0)
-                    };
-                    q[j] + u * delta[j]
-                });
+                let qp = box_point(&q, &delta, m, &mut rng);
                 let pp = fk(&r, &qp).unwrap().points;
                 for k in 0..7 {
                     let d = (pp[k] - p[k]).norm();
@@ -355,6 +344,23 @@ fn a_swing_past_a_limit_between_clean_instants_is_never_proved() {
     assert!(!c.certify_interval(&rb, refs(&a), refs(&b), h).unwrap());
 }
 
+/// The m-th point of the box `q ± delta`: its 64 corners first (bit j of m picks the side of
+/// joint j), then uniform random points.
+fn box_point(q: &Joints, delta: &Joints, m: usize, rng: &mut ChaCha8Rng) -> Joints {
+    std::array::from_fn(|j| {
+        let u = if m < 64 {
+            if (m >> j) & 1 == 1 {
+                1.0
+            } else {
+                -1.0
+            }
+        } else {
+            rng.gen_range(-1.0..1.0)
+        };
+        q[j] + u * delta[j]
+    })
+}
+
 /// The bound `joint_point_motion` derives, computed independently (from `fk` and
 /// `jacobian` only, uncapped): the distances of point `k` from the six axes, all at the centre
 /// `q` of the box, times the chord `2 sin(min(Δᵢ, π)/2)` of each joint's swing, m.
@@ -442,18 +448,7 @@ fn the_motion_bound_holds_where_the_arms_grow_across_the_box() {
                 );
                 let (mut worst, mut far) = (0.0f64, here);
                 for m in 0..264 {
-                    let qp: Joints = std::array::from_fn(|j| {
-                        let u = if m < 64 {
-                            if (m >> j) & 1 == 1 {
-                                1.0
-                            } else {
-                                -1.0
-                            }
-                        } else {
-                            rng.gen_range(-1.0..1.0)
-                        };
-                        q[j] + u * delta[j]
-                    });
+                    let qp = box_point(&q, &delta, m, &mut rng);
                     let pp = fk(r, &qp).unwrap().points;
                     let jp = gp12_kin::jacobian(r, &qp).unwrap();
                     let wp = Vector3::new(jp[(0, axis)], jp[(1, axis)], jp[(2, axis)]);
