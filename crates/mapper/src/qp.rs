@@ -508,16 +508,35 @@ impl ElasticQp<'_> {
         self.solve_all_rows()
     }
 
-    /// `min ½ dᵀBd + gᵀd  s.t.  cⱼ + aⱼᵀd ≤ 0,  lo ≤ d ≤ hi`; `Some` when Clarabel solves it
-    /// with every multiplier below ρ.
-    fn solve_without_slacks(&self) -> Option<ElasticStep> {
-        let m = self.rows.len();
+    /// The upper triangle of the symmetrised Hessian model over d (the first 3 variables).
+    fn hessian_triplets(&self) -> Triplets {
         let mut p = Triplets::default();
         for c in 0..3 {
             for r in 0..=c {
                 p.push(r, c, 0.5 * (self.hessian[r][c] + self.hessian[c][r]));
             }
         }
+        p
+    }
+
+    /// Appends the box rows `d ≤ hi` (rows `first..first + 3`) and `−d ≤ −lo` (the next 3);
+    /// `b` must hold `first` entries already.
+    fn push_box(&self, first: usize, a: &mut Triplets, b: &mut Vec<f64>) {
+        for i in 0..3 {
+            a.push(first + i, i, 1.0);
+            b.push(self.upper[i]);
+        }
+        for i in 0..3 {
+            a.push(first + 3 + i, i, -1.0);
+            b.push(-self.lower[i]);
+        }
+    }
+
+    /// `min ½ dᵀBd + gᵀd  s.t.  cⱼ + aⱼᵀd ≤ 0,  lo ≤ d ≤ hi`; `Some` when Clarabel solves it
+    /// with every multiplier below ρ.
+    fn solve_without_slacks(&self) -> Option<ElasticStep> {
+        let m = self.rows.len();
+        let p = self.hessian_triplets();
         let mut a = Triplets::default();
         let mut b = Vec::with_capacity(m + 6);
         for (j, (row, &c)) in self.rows.iter().zip(self.values).enumerate() {
@@ -526,14 +545,7 @@ impl ElasticQp<'_> {
             }
             b.push(-c);
         }
-        for i in 0..3 {
-            a.push(m + i, i, 1.0);
-            b.push(self.upper[i]);
-        }
-        for i in 0..3 {
-            a.push(m + 3 + i, i, -1.0);
-            b.push(-self.lower[i]);
-        }
+        self.push_box(m, &mut a, &mut b);
         let QpOutcome::Solved(s) = run(3, m + 6, p, self.gradient, a, &b) else {
             return None;
         };
@@ -567,12 +579,7 @@ impl ElasticQp<'_> {
         }
         let n = 3 + m;
         let rows_total = 2 * m + 6;
-        let mut p = Triplets::default();
-        for c in 0..3 {
-            for r in 0..=c {
-                p.push(r, c, 0.5 * (self.hessian[r][c] + self.hessian[c][r]));
-            }
-        }
+        let p = self.hessian_triplets();
         let mut q = Vec::with_capacity(n);
         q.extend_from_slice(self.gradient);
         q.resize(n, self.penalty);
@@ -589,14 +596,7 @@ impl ElasticQp<'_> {
             a.push(m + j, 3 + j, -1.0);
             b.push(0.0);
         }
-        for i in 0..3 {
-            a.push(2 * m + i, i, 1.0);
-            b.push(self.upper[i]);
-        }
-        for i in 0..3 {
-            a.push(2 * m + 3 + i, i, -1.0);
-            b.push(-self.lower[i]);
-        }
+        self.push_box(2 * m, &mut a, &mut b);
         let map = |s: QpSolution| {
             let d = [s.z[0], s.z[1], s.z[2]];
             let slacks = s.z[3..].iter().map(|t| t.max(0.0)).collect();
