@@ -107,10 +107,12 @@ impl MapConfig {
             ..Settings::default()
         };
         pre.validate()?;
-        let solve = SolveSettings {
+        let mut solve = SolveSettings {
             threads: args.threads.map(usize::from),
             ..SolveSettings::default()
         };
+        // Pieces are certified at the rate the plan is verified at.
+        solve.certify.rate_hz = args.controller_rate;
         solve.validate()?;
         Ok(Self {
             mission,

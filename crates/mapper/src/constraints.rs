@@ -17,11 +17,15 @@
 //! | `Lamp` | z15 | 7 / 32 | `δ_distance − d` |
 //! | `Walls{r}` | z16–19, z20–23 | 28 (wall-major) | `δ_distance − (n·(p − p_wall) − ρ_p)` |
 //! | `Ceiling{r}` | — | 7 | `δ_ceiling − (ceiling_z − z_p − ρ_p)` |
+//! | `FloorLinks{r}` | — | 4 (J2–J4, J6) | `δ_distance − (z_p − floor_z − ρ_p)` |
 //!
 //! r = 0 is GP12₁, 1 is GP12₂; rows of robot 0 come first in each pair of families. Points
 //! `p` are the seven joint points J1..J6, EE of [`crate::eval::RobotSample::points`]; the
-//! target centre `t` is GP12₂'s EE point. The joint-point model has 175 rows (the thesis'
-//! 161 plus 14 ceiling rows), the capsule model 215.
+//! target centre `t` is GP12₂'s EE point. The joint-point model has 183 rows (the thesis'
+//! 161 plus 14 ceiling and 8 floor rows), the capsule model 223. With the floor rows of z9,
+//! z11 and `FloorLinks`, every moving joint point — hence, with the radii, every link
+//! capsule and the payload — is kept off the floor, not only J5 and the EE point as in the
+//! thesis.
 //!
 //! # Collision models
 //!
@@ -50,6 +54,11 @@
 //! checks them against FK and dense sampling.
 
 use std::fmt;
+
+mod motion;
+pub use motion::{
+    check_motion, Check, MotionReport, MotionViolation, TimedState, STEP_TOLERANCE_RAD,
+};
 
 use gp12_kin::{fk, Gp12, Joints};
 use nalgebra::{Point3, Vector3};
@@ -119,7 +128,19 @@ pub enum Family {
         /// Robot index.
         robot: usize,
     },
+    /// Floor clearance of the moving joint points z9–z12 leave out (J2–J4, J6; not in the
+    /// thesis): with the capsule radii, every link capsule and the payload stay off the floor.
+    /// J1 is not a row: it is the top of the base column, which stands on the floor, and
+    /// no joint moves it.
+    FloorLinks {
+        /// Robot index.
+        robot: usize,
+    },
 }
+
+/// The joint points of the [`Family::FloorLinks`] rows, in order (J2–J4, J6; z11 has J5 and
+/// z9 the EE point).
+pub const FLOOR_LINK_POINTS: [usize; 4] = [1, 2, 3, 5];
 
 impl Family {
     /// Short label with the eq. 2.24 number, e.g. `"z13 robot-robot"`.
@@ -148,6 +169,7 @@ impl Family {
                 )
             }
             Family::Ceiling { robot } => format!("ceiling GP12_{}", r(robot)),
+            Family::FloorLinks { robot } => format!("floor links GP12_{}", r(robot)),
         }
     }
 }
@@ -196,10 +218,13 @@ fn families(model: CollisionModel) -> Vec<(Family, usize)> {
     for robot in 0..2 {
         v.push((Family::Ceiling { robot }, 7));
     }
+    for robot in 0..2 {
+        v.push((Family::FloorLinks { robot }, FLOOR_LINK_POINTS.len()));
+    }
     v
 }
 
-/// Number of rows per sample for a model (175 joint points, 215 capsules).
+/// Number of rows per sample for a model (183 joint points, 223 capsules).
 pub fn rows_per_sample(model: CollisionModel) -> usize {
     families(model).iter().map(|f| f.1).sum()
 }
@@ -258,6 +283,7 @@ pub fn constraint_names(model: CollisionModel) -> Vec<String> {
                 },
                 Family::Walls { .. } => format!("{} wall {}", WALLS[k / 7], POINT_NAMES[k % 7]),
                 Family::Ceiling { .. } => POINT_NAMES[k].to_owned(),
+                Family::FloorLinks { .. } => POINT_NAMES[FLOOR_LINK_POINTS[k]].to_owned(),
             };
             names.push(format!("{l} {detail}"));
         }
@@ -643,6 +669,12 @@ impl Constraints {
                 push(self.d_ceiling - (self.ceiling.distance(p) - self.point_radii[i][k2]));
             }
         }
+        for (i, s) in st.iter().enumerate() {
+            for k2 in FLOOR_LINK_POINTS {
+                let d = self.floor.distance(&s.points[k2]) - self.point_radii[i][k2];
+                push(self.d_distance - d);
+            }
+        }
         debug_assert_eq!(k, self.rows);
         Ok(())
     }
@@ -744,7 +776,7 @@ impl Constraints {
             reach_margin: reach[i],
             points: &pts[i],
         });
-        // Both models have fewer rows than this (215 and 175): no allocation per state.
+        // Both models have fewer rows than this (223 and 183): no allocation per state.
         let mut buf = [0.0; 256];
         let vals = &mut buf[..self.rows];
         self.values(st, vals, backend)?;
@@ -925,6 +957,9 @@ impl Constraints {
                 Family::FloorEe { robot } => motion[robot].plane(6, first[robot][0]),
                 Family::FloorJ5 { robot } => motion[robot].plane(4, first[robot][0]),
                 Family::Ceiling { robot } => motion[robot].plane(index, first[robot][1]),
+                Family::FloorLinks { robot } => {
+                    motion[robot].plane(FLOOR_LINK_POINTS[index], first[robot][0])
+                }
                 Family::Walls { robot } => {
                     motion[robot].plane(index % 7, first[robot][2 + index / 7])
                 }
@@ -981,16 +1016,43 @@ impl Constraints {
         fracs: &[f64],
         out: &mut Vec<std::ops::Range<usize>>,
     ) {
+        self.unproved_with(robots, (start, end, h), &|i| fracs[i], fracs.len(), out);
+    }
+
+    /// [`Constraints::unproved_instants`] for the `count` instants `(i + 1)·step` (fractions
+    /// of the interval, `i < count`), computed when needed: no memory grows with the number
+    /// of instants (a controller rate of 1 GHz over a 1.5 s interval is 1.5e9 instants).
+    pub fn unproved_uniform_instants(
+        &self,
+        robots: &[Gp12; 2],
+        start: [(&Joints, &Joints); 2],
+        end: [(&Joints, &Joints); 2],
+        h: f64,
+        (count, step): (usize, f64),
+        out: &mut Vec<std::ops::Range<usize>>,
+    ) {
+        let frac = move |i: usize| (i + 1) as f64 * step;
+        self.unproved_with(robots, (start, end, h), &frac, count, out);
+    }
+
+    fn unproved_with(
+        &self,
+        robots: &[Gp12; 2],
+        motion: Motion2<'_>,
+        frac: &dyn Fn(usize) -> f64,
+        count: usize,
+        out: &mut Vec<std::ops::Range<usize>>,
+    ) {
         let mut upper = [0.0; 256];
         let mut lower = [0.0; 256];
         let task = Bisection {
             c: self,
             robots,
-            motion: (start, end, h),
-            fracs,
+            motion,
+            frac,
         };
         let bufs = (&mut upper[..self.rows], &mut lower[..self.rows]);
-        task.run([0.0, 1.0], 0..fracs.len(), 0, bufs, out);
+        task.run([0.0, 1.0], 0..count, 0, bufs, out);
     }
 
     /// Values of one state with parry distances (the check path), for tests and reports.
@@ -1078,7 +1140,8 @@ struct Bisection<'a> {
     c: &'a Constraints,
     robots: &'a [Gp12; 2],
     motion: Motion2<'a>,
-    fracs: &'a [f64],
+    /// Fraction of the interval of instant `i` (increasing in `i`).
+    frac: &'a dyn Fn(usize) -> f64,
 }
 
 /// Both robots' start and end states `(q, q̇)` and the duration of an interval.
@@ -1114,7 +1177,17 @@ impl Bisection<'_> {
             }
             if ok && !lower.iter().any(|l| *l > 0.0) {
                 let mid = 0.5 * (piece[0] + piece[1]);
-                let cut = idx.start + self.fracs[idx.clone()].partition_point(|&f| f <= mid);
+                // First instant of `idx` past `mid` (fractions increase with the index).
+                let (mut lo, mut hi) = (idx.start, idx.end);
+                while lo < hi {
+                    let m = lo + (hi - lo) / 2;
+                    if (self.frac)(m) <= mid {
+                        lo = m + 1;
+                    } else {
+                        hi = m;
+                    }
+                }
+                let cut = lo;
                 let (a, b) = ([piece[0], mid], [mid, piece[1]]);
                 self.run(a, idx.start..cut, depth + 1, (upper, lower), out);
                 self.run(b, cut..idx.end, depth + 1, (upper, lower), out);

@@ -28,7 +28,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::constraints::{family_of, CollisionModel, ConstraintError, Constraints, Family};
+use crate::constraints::{
+    check_motion, family_of, Check, CollisionModel, ConstraintError, Constraints, Family,
+    MotionViolation, TimedState,
+};
 use crate::core::{MapError, MapperCore};
 use crate::cost::{leg_cost, CostSettings};
 use crate::eval::{LegEval, X};
@@ -117,6 +120,45 @@ pub struct SolveSettings {
     pub multistart: Multistart,
     /// Worker threads; `None` = rayon's current pool.
     pub threads: Option<usize>,
+    /// Continuous-time acceptance of pieces (see [`Certify`]).
+    #[serde(default)]
+    pub certify: Certify,
+}
+
+/// How a piece is certified in continuous time before it is accepted: the check of the plan
+/// verifier ([`crate::constraints::check_motion`]) on the piece's joint states at the
+/// controller rate, and, where it fails, warm re-solves with the failing rows backed off on
+/// the samples that bracket each failing interval.
+///
+/// Back-off: a row violated by `v` between samples `k` and `k + 1` (or at sample `k`) gets an
+/// extra margin `b ← 2b + 2v + floor` on both samples (`v` the largest violation of the row
+/// on the interval), so a row that fails again gets more than twice its margin; after `rounds` re-solves, or when the backed-off
+/// problem is infeasible, the piece is [`LegStatus::NotCertified`] and the slicer cuts it at
+/// its first failing interval. A joint-step violation (a joint jumping between two samples,
+/// such as a wrist flip near the B-axis singularity) cannot be backed off: the piece is cut
+/// there at once, so each side keeps one continuous IK branch.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Certify {
+    /// Controller rate of the check, Hz (the rate `map` verifies the plan at). Default 250.
+    pub rate_hz: f64,
+    /// Warm re-solves with backed-off rows before the piece is cut. Default 4.
+    pub rounds: usize,
+    /// Floor of each back-off step, in the row's unit (m, rad, rad/s). Default 1e-7
+    /// (0.1 µm, 0.1 µrad): far below every margin of Table 2.7 (so the optimum moves as
+    /// little as it must; optima often sit in thin wedges between two constraints), far
+    /// above the rounding of the row values (1e-15) and the proof's tolerance (1e-9).
+    pub floor: f64,
+}
+
+impl Default for Certify {
+    fn default() -> Self {
+        Certify {
+            rate_hz: 250.0,
+            rounds: 4,
+            floor: 1e-7,
+        }
+    }
 }
 
 impl Default for SolveSettings {
@@ -130,6 +172,7 @@ impl Default for SolveSettings {
             max_split_depth: 3,
             multistart: Multistart::default(),
             threads: None,
+            certify: Certify::default(),
         }
     }
 }
@@ -162,6 +205,13 @@ impl SolveSettings {
         if self.multistart.rescue_seeds > 0 && (g.x1_cells < 3 || g.x3_cells < 2 || g.samples < 2) {
             return Err(SolveSettingsError::Field("multistart.rescue_grid"));
         }
+        let c = &self.certify;
+        if !(c.rate_hz > 0.0 && c.rate_hz.is_finite()) {
+            return Err(SolveSettingsError::Field("certify.rate_hz"));
+        }
+        if !(c.floor > 0.0 && c.floor.is_finite()) {
+            return Err(SolveSettingsError::Field("certify.floor"));
+        }
         if matches!(self.threads, Some(0)) {
             return Err(SolveSettingsError::Field("threads"));
         }
@@ -188,6 +238,11 @@ pub enum LegStatus {
     Infeasible,
     /// The SQP stalled at a feasible point without meeting the KKT test.
     Stalled,
+    /// Feasible on every sample, but the motion between samples violates a constraint (or a
+    /// joint jumps between two samples) after the back-off re-solves of [`Certify`].
+    NotCertified,
+    /// A single sample left beside a cut of the slicer: nothing to fly on its own.
+    TooShort,
     /// The leg could not be solved at all (mapper core or set-up error).
     Failed(String),
 }
@@ -252,6 +307,29 @@ pub struct LegOutcome {
     pub solve_time: Duration,
     /// The full-resolution evaluation at x (empty when it failed).
     pub eval: LegEval,
+    /// The continuous-time check of the final x (`None` when it did not run: the piece is
+    /// not feasible on its samples).
+    pub motion: Option<MotionSummary>,
+}
+
+/// The continuous-time check of a piece ([`Certify`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MotionSummary {
+    /// States checked at the controller rate (samples and instants between them).
+    pub states: usize,
+    /// Instants inside pieces proved in continuous time.
+    pub proved_states: usize,
+    /// Violations left at the final x (0 = certified).
+    pub violations: usize,
+    /// Violations at the SQP's first answer, before any back-off: what the plan would have
+    /// carried without the continuous-time check.
+    pub initial_violations: usize,
+    /// The first of them.
+    pub first: Option<MotionViolation>,
+    /// Back-off re-solves made.
+    pub rounds: usize,
+    /// Rows backed off (sample, row pairs) in the accepted solve.
+    pub backed_off_rows: usize,
 }
 
 /// Progress report after each (sub-)leg outcome.
@@ -321,6 +399,8 @@ pub struct LegProblem<'c, 'a> {
     eval: LegEval,
     rows: usize,
     backoff: f64,
+    /// Extra back-off of single rows: (index into `c`, amount).
+    row_backoff: Vec<(usize, f64)>,
 }
 
 impl<'c, 'a> LegProblem<'c, 'a> {
@@ -357,6 +437,7 @@ impl<'c, 'a> LegProblem<'c, 'a> {
             eval: LegEval::default(),
             rows: n * constraints.rows_per_sample(),
             backoff: 0.0,
+            row_backoff: Vec::new(),
         }
     }
 }
@@ -366,6 +447,25 @@ impl LegProblem<'_, '_> {
     /// feasibility tolerance `tol` with `backoff = tol` means every raw value is ≤ 0.
     pub fn with_backoff(mut self, backoff: f64) -> Self {
         self.backoff = backoff;
+        self
+    }
+
+    /// Adds `amount` to row `row` of leg sample `sample` on top of the uniform back-off (the
+    /// continuous-time back-off of [`Certify`]). Pairs whose sample is not among the
+    /// problem's samples are ignored.
+    pub fn with_row_backoffs(mut self, backoffs: &[((usize, usize), f64)]) -> Self {
+        let rows = self.constraints.rows_per_sample();
+        for &((sample, row), amount) in backoffs {
+            let pos = match self.indices {
+                None => Some(sample),
+                Some(idx) => idx.binary_search(&sample).ok(),
+            };
+            if let Some(pos) = pos {
+                if row < rows && pos * rows + row < self.rows {
+                    self.row_backoff.push((pos * rows + row, amount));
+                }
+            }
+        }
         self
     }
 }
@@ -384,6 +484,9 @@ impl Problem for LegProblem<'_, '_> {
             for v in c.iter_mut() {
                 *v += self.backoff;
             }
+        }
+        for &(i, b) in &self.row_backoff {
+            c[i] += b;
         }
         Ok(leg_cost(&self.eval, &self.cost))
     }
@@ -445,6 +548,7 @@ fn failed(
         full_resolution_resolve: false,
         solve_time: t.elapsed(),
         eval: LegEval::default(),
+        motion: None,
     }
 }
 
@@ -622,7 +726,7 @@ pub fn solve_one(
             Err(e) => return failed(leg, label, parent, depth, sqp_err(e), start),
         }
     }
-    let (eval, cost, max_c, worst) = match check {
+    let (mut eval, mut cost, mut max_c, mut worst) = match check {
         Ok(c) => c,
         Err(e) => return failed(leg, label, parent, depth, e.to_string(), start),
     };
@@ -631,6 +735,39 @@ pub fn solve_one(
         // Converged on the downsampled leg but infeasible between its samples, and the
         // full-resolution run did not happen (cannot occur) or did not fix it.
         status = LegStatus::Infeasible;
+    }
+    let mut motion = None;
+    if matches!(status, LegStatus::Converged | LegStatus::Stalled) {
+        // Continuous time: the verifier's check on the piece, backed-off re-solves where it
+        // fails (see `Certify`).
+        let ctx = CertifyContext {
+            core: &core,
+            cons: &cons,
+            settings,
+            indices: idx,
+        };
+        match ctx.run(report, eval, cost, max_c, worst) {
+            Ok(c) => {
+                iterations += c.iterations;
+                evaluations += c.evaluations;
+                if c.resolved_full {
+                    solved_samples = n;
+                    resolved = true;
+                }
+                report = c.report;
+                eval = c.eval;
+                cost = c.cost;
+                max_c = c.max_c;
+                worst = c.worst;
+                if c.summary.violations > 0 {
+                    status = LegStatus::NotCertified;
+                } else {
+                    status = LegStatus::from_sqp(report.status);
+                }
+                motion = Some(c.summary);
+            }
+            Err(e) => return failed(leg, label, parent, depth, e, start),
+        }
     }
     LegOutcome {
         leg: leg.clone(),
@@ -648,6 +785,182 @@ pub fn solve_one(
         full_resolution_resolve: resolved,
         solve_time: start.elapsed(),
         eval,
+        motion,
+    }
+}
+
+/// The joint states of an evaluated piece on the plan's clock (times rounded to ns as the
+/// plan writer rounds them), for [`check_motion`].
+pub fn timed_states(eval: &LegEval) -> Vec<TimedState> {
+    eval.samples
+        .iter()
+        .map(|s| TimedState {
+            ns: crate::plan::to_ns(s.t),
+            q: [s.robots[0].q, s.robots[1].q],
+            qdot: [s.robots[0].qdot, s.robots[1].qdot],
+        })
+        .collect()
+}
+
+/// What the continuous-time certification needs of `solve_one`.
+struct CertifyContext<'c, 'a> {
+    core: &'c MapperCore<'a>,
+    cons: &'c Constraints,
+    settings: &'c SolveSettings,
+    /// The downsampled samples the accepted SQP run used (`None`: all).
+    indices: Option<&'c [usize]>,
+}
+
+/// The outcome of [`CertifyContext::run`].
+struct Certified {
+    report: SqpReport,
+    eval: LegEval,
+    cost: f64,
+    max_c: f64,
+    worst: WorstConstraint,
+    summary: MotionSummary,
+    iterations: usize,
+    evaluations: usize,
+    resolved_full: bool,
+}
+
+impl CertifyContext<'_, '_> {
+    /// Checks the piece at `report.x` in continuous time; while it fails on constraint rows,
+    /// backs them off on the bracketing samples and re-solves warm (at most
+    /// `certify.rounds` times). Returns the last point that is feasible on every sample,
+    /// with the check of that point.
+    fn run(
+        &self,
+        mut report: SqpReport,
+        mut eval: LegEval,
+        mut cost: f64,
+        mut max_c: f64,
+        mut worst: WorstConstraint,
+    ) -> Result<Certified, String> {
+        let c = &self.settings.certify;
+        let tol = self.settings.sqp.feasibility_tolerance;
+        let n = self.core.leg().samples.len();
+        let mut backoff: std::collections::BTreeMap<(usize, usize), f64> = Default::default();
+        let (mut iterations, mut evaluations, mut rounds) = (0, 0, 0);
+        let mut resolved_full = false;
+        let mut accepted_backoffs = 0;
+        let mut initial_violations = None;
+        loop {
+            let states = timed_states(&eval);
+            let rep = check_motion(self.cons, self.core.robots(), &states, c.rate_hz)
+                .map_err(|e| e.to_string())?;
+            let initial = *initial_violations.get_or_insert(rep.violations.len());
+            let summary = MotionSummary {
+                states: rep.states,
+                proved_states: rep.proved_states,
+                violations: rep.violations.len(),
+                initial_violations: initial,
+                first: rep.violations.first().copied(),
+                rounds,
+                backed_off_rows: accepted_backoffs,
+            };
+            let steps = rep
+                .violations
+                .iter()
+                .any(|v| matches!(v.check, Check::JointStep { .. }));
+            if rep.violations.is_empty() || steps || rounds == c.rounds {
+                return Ok(Certified {
+                    report,
+                    eval,
+                    cost,
+                    max_c,
+                    worst,
+                    summary,
+                    iterations,
+                    evaluations,
+                    resolved_full,
+                });
+            }
+            let mut bumped = std::collections::BTreeSet::new();
+            for v in &rep.violations {
+                let Check::Row { row, .. } = v.check else {
+                    continue;
+                };
+                let bump = 2.0 * v.value.max(0.0) + c.floor;
+                let last = if v.between_samples {
+                    v.sample + 1
+                } else {
+                    v.sample
+                };
+                for k in v.sample..=last.min(n - 1) {
+                    let b = backoff.entry((k, row)).or_insert(0.0);
+                    // Once per round and row: a row failing again gets at least twice its
+                    // previous margin.
+                    if !bumped.contains(&(k, row)) {
+                        *b = 2.0 * *b + bump;
+                        bumped.insert((k, row));
+                    } else {
+                        *b = b.max(bump);
+                    }
+                }
+            }
+            rounds += 1;
+            let pairs: Vec<((usize, usize), f64)> = backoff.iter().map(|(&k, &v)| (k, v)).collect();
+            // The samples the SQP sees: the accepted run's, plus every backed-off sample.
+            let mut idx: Vec<usize> = match self.indices {
+                Some(i) if !resolved_full => i.to_vec(),
+                _ => (0..n).collect(),
+            };
+            idx.extend(pairs.iter().map(|p| p.0 .0));
+            idx.sort_unstable();
+            idx.dedup();
+            let mut attempt = |idx: &[usize], x: &X| -> Result<SqpReport, String> {
+                let mut p = LegProblem::new(self.core, self.cons, Some(idx), self.settings.cost)
+                    .with_backoff(tol)
+                    .with_row_backoffs(&pairs);
+                let r = sqp::solve(&mut p, x, &self.settings.sqp).map_err(sqp_err)?;
+                iterations += r.iterations;
+                evaluations += r.evaluations + 1;
+                Ok(r)
+            };
+            let mut r = attempt(&idx, &report.x)?;
+            let mut check = full_check(self.core, self.cons, &self.settings.cost, &r.x)
+                .map_err(|e| e.to_string())?;
+            if r.max_constraint <= tol && check.2 > 0.0 && idx.len() < n {
+                // Feasible on its samples, not on the others: once more at full resolution.
+                let all: Vec<usize> = (0..n).collect();
+                r = attempt(&all, &r.x)?;
+                resolved_full = true;
+                check = full_check(self.core, self.cons, &self.settings.cost, &r.x)
+                    .map_err(|e| e.to_string())?;
+            }
+            let ok = r.max_constraint <= tol
+                && check.2 <= 0.0
+                && matches!(r.status, SqpStatus::Converged | SqpStatus::Stalled(_));
+            tracing::debug!(
+                "leg {}: continuous-time back-off round {rounds}: {} violations, {} rows backed \
+                 off; re-solve {:?}, max constraint {:.3e} (samples {:.3e}), accepted {ok}",
+                self.core.leg().id,
+                rep.violations.len(),
+                pairs.len(),
+                r.status,
+                r.max_constraint,
+                check.2,
+            );
+            if !ok {
+                // The backed-off problem has no feasible point near x: keep the last point
+                // (feasible on every sample, not certified).
+                return Ok(Certified {
+                    report,
+                    eval,
+                    cost,
+                    max_c,
+                    worst,
+                    summary: MotionSummary { rounds, ..summary },
+                    iterations,
+                    evaluations,
+                    resolved_full,
+                });
+            }
+            report = r;
+            (eval, cost, max_c, worst) = check;
+            accepted_backoffs = pairs.len();
+        }
     }
 }
 
@@ -661,27 +974,50 @@ pub fn split_leg(leg: &Leg, overlap: usize) -> Option<(Leg, Leg)> {
     let mid = n / 2;
     let a_end = (mid + overlap).min(n - 1);
     let b_start = mid.saturating_sub(overlap);
-    let piece = |from: usize, to: usize| {
-        let t0 = leg.samples[from].t;
-        let mut samples = leg.samples[from..=to].to_vec();
-        for s in &mut samples {
-            s.t -= t0;
+    Some((sub_leg(leg, 0, a_end), sub_leg(leg, b_start, n - 1)))
+}
+
+/// The two pieces of a leg cut at the interval from sample `k` to `k + 1` (no overlap: that
+/// interval belongs to neither), times re-based. `None` when `k + 1` is not a sample.
+pub fn cut_leg(leg: &Leg, k: usize) -> Option<(Leg, Leg)> {
+    let n = leg.samples.len();
+    (k + 1 < n).then(|| (sub_leg(leg, 0, k), sub_leg(leg, k + 1, n - 1)))
+}
+
+/// Samples `from..=to` of a leg as a piece of its own, times re-based to start at 0.
+fn sub_leg(leg: &Leg, from: usize, to: usize) -> Leg {
+    let t0 = leg.samples[from].t;
+    let mut samples = leg.samples[from..=to].to_vec();
+    for s in &mut samples {
+        s.t -= t0;
+    }
+    let dt = leg.scaling.delta_t;
+    Leg {
+        id: leg.id,
+        mission_range: (
+            leg.samples[from].mission_index,
+            leg.samples[to].mission_index,
+        ),
+        t0_mission: leg.t0_mission + if dt != 0.0 { t0 / dt } else { 0.0 },
+        hemisphere: leg.hemisphere,
+        scaling: leg.scaling,
+        sun_s: leg.sun_s,
+        samples,
+    }
+}
+
+/// How a piece that did not make it is divided: the thesis' halves with overlap, or a cut at
+/// the first interval the continuous-time check rejects.
+fn divide(out: &LegOutcome, settings: &SolveSettings) -> Option<(Leg, Leg)> {
+    let leg = &out.leg;
+    if out.status == LegStatus::NotCertified {
+        if let Some(v) = out.motion.and_then(|m| m.first) {
+            if v.between_samples {
+                return cut_leg(leg, v.sample);
+            }
         }
-        let dt = leg.scaling.delta_t;
-        Leg {
-            id: leg.id,
-            mission_range: (
-                leg.samples[from].mission_index,
-                leg.samples[to].mission_index,
-            ),
-            t0_mission: leg.t0_mission + if dt != 0.0 { t0 / dt } else { 0.0 },
-            hemisphere: leg.hemisphere,
-            scaling: leg.scaling,
-            sun_s: leg.sun_s,
-            samples,
-        }
-    };
-    Some((piece(0, a_end), piece(b_start, n - 1)))
+    }
+    split_leg(leg, settings.split_overlap)
 }
 
 fn solve_tree(
@@ -694,11 +1030,12 @@ fn solve_tree(
 ) -> Vec<LegOutcome> {
     let parent = if depth == 0 { None } else { Some(leg.id) };
     let out = solve_one(facility, leg, settings, label.clone(), parent, depth);
-    // The thesis splits on iteration/evaluation limits; infeasible and failed pieces are
-    // split too (a shorter piece may be feasible). A feasible stalled piece is kept.
+    // The thesis splits on iteration/evaluation limits; infeasible, failed and uncertified
+    // pieces are split too (a shorter piece may be feasible). A feasible stalled piece is
+    // kept.
     let failed_to_converge = !matches!(out.status, LegStatus::Converged | LegStatus::Stalled);
     let split = if failed_to_converge && depth < settings.max_split_depth {
-        split_leg(leg, settings.split_overlap)
+        divide(&out, settings)
     } else {
         None
     };
@@ -711,35 +1048,38 @@ fn solve_tree(
             final_piece: split.is_none(),
         });
     }
-    match split {
-        None => vec![out],
-        Some((a, b)) => {
-            let (mut ra, rb) = rayon::join(
-                || {
-                    solve_tree(
-                        facility,
-                        &a,
-                        settings,
-                        format!("{label}.0"),
-                        depth + 1,
-                        progress,
-                    )
-                },
-                || {
-                    solve_tree(
-                        facility,
-                        &b,
-                        settings,
-                        format!("{label}.1"),
-                        depth + 1,
-                        progress,
-                    )
-                },
+    let Some((a, b)) = split else {
+        return vec![out];
+    };
+    let side = |piece: Leg, k: usize| -> Vec<LegOutcome> {
+        let label = format!("{label}.{k}");
+        if piece.samples.len() < 2 {
+            // A single sample beside a cut: nothing to fly. Reported, not dropped.
+            let mut o = failed(
+                &piece,
+                label,
+                Some(leg.id),
+                depth + 1,
+                String::new(),
+                Instant::now(),
             );
-            ra.extend(rb);
-            ra
+            o.status = LegStatus::TooShort;
+            if let Some(p) = progress {
+                p(LegProgress {
+                    leg_id: leg.id,
+                    label: o.label.clone(),
+                    depth: depth + 1,
+                    status: o.status.clone(),
+                    final_piece: true,
+                });
+            }
+            return vec![o];
         }
-    }
+        solve_tree(facility, &piece, settings, label, depth + 1, progress)
+    };
+    let (mut ra, rb) = rayon::join(|| side(a, 0), || side(b, 1));
+    ra.extend(rb);
+    ra
 }
 
 /// Solves every leg (in parallel with rayon, on `settings.threads` threads when given) and

@@ -25,3 +25,4 @@ pub mod preprocess;
 pub mod qp;
 pub mod sqp;
 pub mod validation;
+pub mod verify;

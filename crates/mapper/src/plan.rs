@@ -539,7 +539,8 @@ pub struct EncodeSummary {
     pub bytes: usize,
 }
 
-fn to_ns(t: f64) -> u64 {
+/// Plan time in ns of a time in facility seconds (rounded; negative times are 0).
+pub fn to_ns(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
 
@@ -1063,23 +1064,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlanError> {
     result
 }
 
-/// One sample read back from `joint_states`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReadSample {
-    /// Plan time, ns.
-    pub ns: u64,
-    /// Joint positions `[GP12₁, GP12₂]`, rad.
-    pub q: [Joints; 2],
-    /// Joint velocities, rad/s.
-    pub qdot: [Joints; 2],
-}
-
-impl ReadSample {
-    /// Plan time, s.
-    pub fn t(&self) -> f64 {
-        self.ns as f64 * 1e-9
-    }
-}
+/// One sample read back from `joint_states`: plan time (ns), joint positions and rates of
+/// both robots.
+pub type ReadSample = crate::constraints::TimedState;
 
 /// One leg read back.
 #[derive(Clone, Debug, PartialEq)]

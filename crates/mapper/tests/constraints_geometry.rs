@@ -224,8 +224,8 @@ fn capsule_model_is_never_less_conservative() {
 #[test]
 fn names_and_families_are_consistent() {
     for (model, n) in [
-        (CollisionModel::JointPoints, 175),
-        (CollisionModel::Capsules, 215),
+        (CollisionModel::JointPoints, 183),
+        (CollisionModel::Capsules, 223),
     ] {
         assert_eq!(rows_per_sample(model), n);
         let names = constraint_names(model);

@@ -55,6 +55,14 @@ pub(crate) struct LegRow {
     pub(crate) iterations: usize,
     /// Solve time, s.
     pub(crate) time_s: f64,
+    /// Mission sample indices of the piece's first and last samples.
+    pub(crate) mission_range: (usize, usize),
+    /// Mission times of those samples, s from the mission epoch.
+    pub(crate) mission_time_s: [f64; 2],
+    /// Whether the piece is in the plan.
+    pub(crate) in_plan: bool,
+    /// Why it is not (`null` when it is).
+    pub(crate) left_out: Option<String>,
 }
 
 /// Everything a map run produced (also used by `report`).
@@ -84,8 +92,39 @@ fn status_str(s: &LegStatus) -> String {
         LegStatus::EvaluationLimit => "evaluation_limit".into(),
         LegStatus::Infeasible => "infeasible".into(),
         LegStatus::Stalled => "stalled".into(),
+        LegStatus::NotCertified => "not_certified".into(),
+        LegStatus::TooShort => "too_short".into(),
         LegStatus::Failed(m) => format!("failed: {m}"),
     }
+}
+
+/// Why a piece is left out of the plan, in words (`None` when it is in the plan).
+fn left_out_reason(o: &LegOutcome) -> Option<String> {
+    if planned(o) {
+        return None;
+    }
+    Some(match &o.status {
+        LegStatus::Infeasible => "infeasible".into(),
+        LegStatus::IterationLimit => "iteration limit".into(),
+        LegStatus::EvaluationLimit => "evaluation limit".into(),
+        LegStatus::NotCertified => match o.motion.and_then(|m| m.first) {
+            Some(v) => format!(
+                "not certified between samples ({} = {:.3e} at t = {:.3} s{})",
+                v.check.label(),
+                v.value,
+                v.t,
+                match o.motion.map(|m| m.rounds) {
+                    Some(r) if r > 0 => format!(", after {r} back-off re-solves"),
+                    _ => String::new(),
+                }
+            ),
+            None => "not certified between samples".into(),
+        },
+        LegStatus::TooShort => "a single sample beside a cut".into(),
+        LegStatus::Failed(m) => format!("failed: {m}"),
+        // Converged or stalled but not feasible on its samples (cannot happen: demoted).
+        LegStatus::Converged | LegStatus::Stalled => "infeasible on its samples".into(),
+    })
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut BTreeMap<String, f64>) {
@@ -249,6 +288,8 @@ pub(crate) fn solve(
 }
 
 fn rows(run: &MapRun) -> Vec<LegRow> {
+    let m = &run.config.mission.samples;
+    let time = |i: usize| m.get(i).map_or(f64::NAN, |s| s.t);
     run.outcomes
         .iter()
         .enumerate()
@@ -264,6 +305,10 @@ fn rows(run: &MapRun) -> Vec<LegRow> {
             status: status_str(&o.status),
             iterations: o.iterations,
             time_s: o.solve_time.as_secs_f64(),
+            mission_range: o.leg.mission_range,
+            mission_time_s: [time(o.leg.mission_range.0), time(o.leg.mission_range.1)],
+            in_plan: planned(o),
+            left_out: left_out_reason(o),
         })
         .collect()
 }
@@ -343,11 +388,19 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         started.elapsed().as_secs_f64()
     );
     let rows = rows(&run);
-    let bad_legs: Vec<String> = run
-        .outcomes
+    let bad_legs: Vec<String> = rows
         .iter()
-        .filter(|o| !planned(o))
-        .map(|o| format!("{} ({})", o.label, status_str(&o.status)))
+        .filter_map(|r| {
+            let why = r.left_out.as_ref()?;
+            Some(format!(
+                "{} ({why}; mission samples {}-{}, t = {:.0}-{:.0} s)",
+                r.label,
+                r.mission_range.0,
+                r.mission_range.1,
+                r.mission_time_s[0],
+                r.mission_time_s[1]
+            ))
+        })
         .collect();
     // The plan holds the converged and feasible-stalled pieces; it is written when they all
     // verify. Skipped (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
@@ -395,6 +448,9 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else if !args.quiet {
         print_table(&rows)?;
+        for b in &bad_legs {
+            crate::outln!("left out: piece {b}")?;
+        }
         crate::outln!("total: {total}")?;
     }
     if ok {
@@ -403,7 +459,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         let mut why = Vec::new();
         if !bad_legs.is_empty() {
             why.push(format!(
-                "{} of {} leg pieces skipped (infeasible, left out of the plan): {}",
+                "{} of {} leg pieces left out of the plan: {}",
                 bad_legs.len(),
                 run.outcomes.len(),
                 bad_legs.join(", ")
@@ -413,8 +469,10 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             why.push("no leg piece is feasible".into());
         }
         if let Some(v) = report.violations.first() {
+            // Every accepted piece passed the same check in the solver: this is a bug.
             why.push(format!(
-                "{} verification violations (first: leg {} t = {:.3} s {} = {:.4})",
+                "BUG: the plan of certified pieces fails its final verification: {} \
+                 violations (first: leg {} t = {:.3} s {} = {:.4}); please report it",
                 report.violations.len(),
                 v.leg,
                 v.t,

@@ -1,0 +1,124 @@
+//! Continuous-time acceptance of pieces (`legs::Certify`) on an independent, sparsely sampled
+//! mission (600 s between samples, from another simulator): the optimum of some legs sits on a
+//! limit at the samples and the cubic between two samples crosses it. Every piece the solver
+//! accepts must hold at every controller instant between its samples — checked here by
+//! evaluating every instant (no proof), independently of the solver's own check — and the
+//! back-off must have been needed somewhere (the unprotected answer fails).
+
+use std::path::PathBuf;
+
+use mapper::constraints::{hermite_state, CollisionModel, Constraints, STEP_TOLERANCE_RAD};
+use mapper::facility::Facility;
+use mapper::legs::{self, LegStatus, SolveSettings};
+use mapper::mission::Mission;
+use mapper::preprocess::{self, Settings};
+
+fn mission_dir(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/missions")
+        .join(name)
+}
+
+fn load(name: &str) -> Mission {
+    let d = mission_dir(name);
+    Mission::from_ccsds(
+        &d.join("spacecraft.oem"),
+        &d.join("target.aem"),
+        &d.join("sun.oem"),
+    )
+    .expect("practice mission loads")
+}
+
+/// Every controller instant of the Hermite motion through a piece's samples, evaluated one by
+/// one (no continuous-time proof), plus the step consistency: the number of violations.
+fn dense_violations(facility: &Facility, o: &legs::LegOutcome, rate: f64) -> (usize, usize) {
+    let h = o.leg.hemisphere;
+    let robots = [facility.robot(0, h), facility.robot(1, h)];
+    let c = Constraints::new(facility, &robots, CollisionModel::default()).unwrap();
+    let states = legs::timed_states(&o.eval);
+    let dt = 1.0 / rate;
+    let mut out = Vec::new();
+    let (mut bad, mut n) = (0, 0);
+    for (k, a) in states.iter().enumerate() {
+        c.check(
+            &robots,
+            [&a.q[0], &a.q[1]],
+            [&a.qdot[0], &a.qdot[1]],
+            &mut out,
+        )
+        .unwrap();
+        bad += out.len();
+        n += 1;
+        let Some(b) = states.get(k + 1) else { break };
+        let span = (b.ns - a.ns) as f64 * 1e-9;
+        for r in 0..2 {
+            for j in 0..6 {
+                let res = (b.q[r][j] - a.q[r][j]) - 0.5 * span * (a.qdot[r][j] + b.qdot[r][j]);
+                if res.abs() > STEP_TOLERANCE_RAD {
+                    bad += 1;
+                }
+            }
+        }
+        let mut i = 1;
+        while i as f64 * dt < span - 1e-9 {
+            let s = i as f64 * dt / span;
+            let (q1, qd1) = hermite_state(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, s);
+            let (q2, qd2) = hermite_state(&a.q[1], &a.qdot[1], &b.q[1], &b.qdot[1], span, s);
+            c.check_between(&robots, [&q1, &q2], [&qd1, &qd2], &mut out)
+                .unwrap();
+            bad += out.len();
+            n += 1;
+            i += 1;
+        }
+    }
+    (bad, n)
+}
+
+#[test]
+fn accepted_pieces_of_a_sparse_mission_hold_between_samples() {
+    let mission = load("practice_inclined");
+    let delta_l = 1.0 / 2000.0;
+    let mut facility = Facility::raffaello();
+    facility.mockup.delta_l = delta_l;
+    let pre = Settings {
+        length_scale: delta_l,
+        ..Settings::default()
+    };
+    let all = preprocess::legs(&mission, &pre).unwrap();
+    // Legs 5 and 7: their first optimum sits on the J5 floor margin at two samples and the
+    // cubic between them dips below it.
+    let chosen: Vec<_> = all
+        .iter()
+        .filter(|l| [5, 7].contains(&l.id))
+        .cloned()
+        .collect();
+    assert_eq!(chosen.len(), 2);
+    let settings = SolveSettings::default();
+    let outcomes = legs::solve(&facility, &chosen, &settings, None);
+    let rate = settings.certify.rate_hz;
+    let (mut accepted, mut rescued, mut states) = (0, 0, 0);
+    for o in &outcomes {
+        if !matches!(o.status, LegStatus::Converged | LegStatus::Stalled) {
+            continue;
+        }
+        let m = o
+            .motion
+            .expect("an accepted piece was checked in continuous time");
+        assert_eq!(m.violations, 0, "piece {}", o.label);
+        let (bad, n) = dense_violations(&facility, o, rate);
+        assert_eq!(bad, 0, "piece {}: {bad} violations of {n} states", o.label);
+        assert_eq!(n, m.states, "piece {}: the same instants", o.label);
+        accepted += 1;
+        states += n;
+        if m.initial_violations > 0 {
+            assert!(m.rounds >= 1 && m.backed_off_rows > 0);
+            rescued += 1;
+        }
+    }
+    assert!(accepted >= 2, "{accepted} pieces accepted");
+    assert!(
+        rescued >= 1,
+        "no accepted piece needed the back-off: the test no longer exercises it"
+    );
+    eprintln!("{accepted} pieces accepted ({rescued} after back-off), {states} states re-checked");
+}
