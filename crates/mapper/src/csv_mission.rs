@@ -20,6 +20,7 @@
 //! | `qw_nt qx_nt qy_nt qz_nt` | target attitude `R_N/T` as a Hamilton unit quaternion, scalar first, active convention (rotates {T} components into {N}) | – |
 //! | `sx sy sz` | unit vector from the target to the Sun, in {N} | – |
 //! | `qw_nc qx_nc qy_nc qz_nc` | optional (all four or none): spacecraft attitude `R_N/C` | – |
+//! | `wx_nt wy_nt wz_nt` | optional (all three or none): angular velocity of {T} relative to {N}, in {N} (ᴺω_T/N, `Ṙ_N/T = [ω]× R_N/T`); without them the pre-processing differentiates the attitudes | rad/s (`[rad/s]`, `[deg/s]`) |
 //!
 //! A unit annotation follows the name in brackets, e.g. `rx [km]`; unknown units are refused.
 //! Quaternions and the Sun vector must be unit within
@@ -38,16 +39,18 @@ use crate::input_error::{
 };
 use crate::mission::{Mission, MissionSample};
 
-/// Column names, in the order [`crate::export::csv`] writes them.
-pub const COLUMNS: [&str; 18] = [
+/// Column names, in the order [`crate::export::csv`] writes them (it writes the first 14 or
+/// 18; the target's rates `wx_nt wy_nt wz_nt` are read, not written).
+pub const COLUMNS: [&str; 21] = [
     "t", "rx", "ry", "rz", "vx", "vy", "vz", "qw_nt", "qx_nt", "qy_nt", "qz_nt", "sx", "sy", "sz",
-    "qw_nc", "qx_nc", "qy_nc", "qz_nc",
+    "qw_nc", "qx_nc", "qy_nc", "qz_nc", "wx_nt", "wy_nt", "wz_nt",
 ];
 
 const T_UNITS: &[(&str, f64)] = &[("s", 1.0), ("min", 60.0), ("h", 3600.0)];
 const R_UNITS: &[(&str, f64)] = &[("m", 1.0), ("km", 1e3)];
 const V_UNITS: &[(&str, f64)] = &[("m/s", 1.0), ("km/s", 1e3)];
 const NO_UNITS: &[(&str, f64)] = &[("", 1.0), ("-", 1.0)];
+const W_UNITS: &[(&str, f64)] = &[("rad/s", 1.0), ("deg/s", std::f64::consts::PI / 180.0)];
 
 /// Reads a mission CSV file (layout in the module doc).
 pub fn from_path(path: &Path) -> Result<Mission> {
@@ -151,6 +154,7 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                     "t" => T_UNITS,
                     "rx" | "ry" | "rz" => R_UNITS,
                     "vx" | "vy" | "vz" => V_UNITS,
+                    "wx_nt" | "wy_nt" | "wz_nt" => W_UNITS,
                     _ => NO_UNITS,
                 };
                 let factor = if stat == "epoch" {
@@ -186,12 +190,30 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                     return Err(err(no, req, InputErrorKind::MissingColumn((*req).into())));
                 }
             }
-            let nc = COLUMNS[14..]
+            let nw = COLUMNS[18..]
+                .iter()
+                .filter(|r| c.iter().any(|x| x.0 == **r))
+                .count();
+            if nw != 0 && nw != 3 {
+                let missing = COLUMNS[18..]
+                    .iter()
+                    .find(|r| !c.iter().any(|x| x.0 == **r))
+                    .copied()
+                    .unwrap_or("wx_nt");
+                return Err(err(
+                    no,
+                    missing,
+                    InputErrorKind::MissingColumn(format!(
+                        "{missing} (give all three wx_nt..wz_nt or none)"
+                    )),
+                ));
+            }
+            let nc = COLUMNS[14..18]
                 .iter()
                 .filter(|r| c.iter().any(|x| x.0 == **r))
                 .count();
             if nc != 0 && nc != 4 {
-                let missing = COLUMNS[14..]
+                let missing = COLUMNS[14..18]
                     .iter()
                     .find(|r| !c.iter().any(|x| x.0 == **r))
                     .copied()
@@ -217,8 +239,9 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                 },
             ));
         }
-        let mut val = [0.0f64; 18];
+        let mut val = [0.0f64; 21];
         let mut have_nc = false;
+        let mut have_w = false;
         let mut epoch_t: Option<f64> = None;
         for (f, (cname, factor)) in fields.iter().zip(cols) {
             if *cname == "epoch" {
@@ -240,8 +263,11 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             let x = kvn::number(f).map_err(|k| err(no, cname, k))? * factor;
             let idx = COLUMNS.iter().position(|c| c == cname).unwrap_or(0);
             val[idx] = x;
-            if idx >= 14 {
+            if (14..18).contains(&idx) {
                 have_nc = true;
+            }
+            if idx >= 18 {
+                have_w = true;
             }
         }
         let t = epoch_t.unwrap_or(val[0]);
@@ -290,6 +316,7 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             q_n_t,
             sun_n: Unit::new_normalize(s),
             q_n_c,
+            w_n_t: have_w.then(|| Vector3::new(val[18], val[19], val[20])),
         });
         lines_of.push(no);
     }

@@ -195,7 +195,8 @@ pub fn aem(m: &Mission) -> String {
 }
 
 /// The mission CSV (layout in [`crate::csv_mission`]), SI units, with `name`, `epoch0` and
-/// `spin_axis_t` metadata; spacecraft quaternion columns only when every sample has one.
+/// `spin_axis_t` metadata; spacecraft quaternion columns only when every sample has one, the
+/// target's rate columns only when every sample has one.
 pub fn csv(m: &Mission) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -207,8 +208,14 @@ pub fn csv(m: &Mission) -> String {
     let a = m.spin_axis_t;
     let _ = writeln!(out, "# spin_axis_t: {} {} {}", a.x, a.y, a.z);
     let with_c = !m.samples.is_empty() && m.samples.iter().all(|s| s.q_n_c.is_some());
+    let with_w = !m.samples.is_empty() && m.samples.iter().all(|s| s.w_n_t.is_some());
     let ncol = if with_c { 18 } else { 14 };
-    let _ = writeln!(out, "{}", crate::csv_mission::COLUMNS[..ncol].join(","));
+    let cols = crate::csv_mission::COLUMNS;
+    let mut header = cols[..ncol].join(",");
+    if with_w {
+        header = format!("{header},{}", cols[18..].join(","));
+    }
+    let _ = writeln!(out, "{header}");
     for s in &m.samples {
         let q = s.q_n_t.quaternion();
         let _ = write!(
@@ -233,6 +240,11 @@ pub fn csv(m: &Mission) -> String {
             if let Some(c) = s.q_n_c {
                 let c = c.quaternion();
                 let _ = write!(out, ",{},{},{},{}", c.w, c.i, c.j, c.k);
+            }
+        }
+        if with_w {
+            if let Some(w) = s.w_n_t {
+                let _ = write!(out, ",{},{},{}", w.x, w.y, w.z);
             }
         }
         out.push('\n');

@@ -9,6 +9,7 @@
 //!   Spinning positively about a pole pointing to the ecliptic south makes the rotation
 //!   retrograde. `R_N/T(t) = R_N/E · R_z(ω t)`, where {E} is the (inertial) equatorial frame:
 //!   z_E = pole, x_E = unit(z_ecliptic × pole) (ascending node of the equator), y_E = z_E × x_E.
+//!   Every sample carries the exact rate ᴺω_T/N = ω · pole ([`MissionSample::w_n_t`]).
 //! - **Sun**: the heliocentric Kepler orbit of Itokawa (a = 1.324 AU, e = 0.280, i = 1.62°,
 //!   Ω = 69.08°, ω = 162.8°, mean anomaly 20° at `epoch0`, chosen to put Itokawa near 1 AU as
 //!   at Hayabusa's arrival; this is a scenario, not an ephemeris) is propagated in closed form
@@ -252,6 +253,7 @@ pub fn build() -> Mission {
         r = rf;
         v = vf;
     }
+    let w_n_t = pole_n().into_inner() * spin_rate();
     let samples = e_states
         .into_iter()
         .map(|(t, r, v)| MissionSample {
@@ -261,6 +263,7 @@ pub fn build() -> Mission {
             q_n_t: r_n_t(t),
             sun_n: sun_n(t),
             q_n_c: None,
+            w_n_t: Some(w_n_t),
         })
         .collect();
     Mission {

@@ -18,6 +18,10 @@ pub struct MissionSample {
     pub sun_n: Unit<Vector3<f64>>,
     /// Spacecraft (camera) attitude `R_N/C`, when the input gives it.
     pub q_n_c: Option<UnitQuaternion<f64>>,
+    /// Angular velocity of {T} relative to {N}, in {N} components (ᴺω_T/N, rad/s), when the
+    /// input gives it (`Ṙ_N/T = [ᴺω_T/N]× R_N/T`). Without it, the pre-processing
+    /// differentiates the attitude samples ([`crate::preprocess::target_angular_velocity`]).
+    pub w_n_t: Option<Vector3<f64>>,
 }
 
 /// A whole mission, samples strictly increasing in time.
@@ -58,6 +62,8 @@ impl Mission {
     ///   method and degree (see [`crate::ccsds::OemSegment::position_at`]) and normalised;
     ///   the attitude is slerped ([`crate::ccsds::AemSegment::attitude_at`]). Epochs outside
     ///   their coverage are refused.
+    /// - [`MissionSample::w_n_t`] is always set: the AEM's rates where it gives them, else the
+    ///   derivative of the slerp ([`crate::ccsds::AemSegment::rate_at`]), turned into ᴺω_T/N.
     /// - Epochs in different time systems are converted by hifitime; systems hifitime does not
     ///   model (MET, MRT, …) must then be the same in all three files.
     /// - `t = 0` at the first spacecraft record; [`Mission::epoch0`] records it with the
@@ -235,13 +241,20 @@ impl Mission {
                     "Sun position is zero at a spacecraft epoch".into(),
                 )
             })?;
-            let q_n_t = target
+            let (q_n_t, w_n_t) = target
                 .segments
                 .iter()
                 .zip(&a_is_n)
                 .find_map(|(seg, a_is_n)| {
-                    seg.attitude_at(s.epoch)
-                        .map(|q| if *a_is_n { q } else { q.inverse() })
+                    let q = seg.attitude_at(s.epoch)?;
+                    let w = seg.rate_at(s.epoch)?;
+                    // ᴬω_B/A: {T} relative to {N} when A is {N}; else ᴺω_T/N = −R_N/T ᵀω_N/T.
+                    Some(if *a_is_n {
+                        (q, w)
+                    } else {
+                        let q_n_t = q.inverse();
+                        (q_n_t, -(q_n_t * w))
+                    })
                 })
                 .ok_or_else(|| {
                     incons(
@@ -261,6 +274,7 @@ impl Mission {
                 q_n_t,
                 sun_n,
                 q_n_c: None,
+                w_n_t: Some(w_n_t),
             });
         }
         Ok(Mission {
@@ -305,7 +319,8 @@ impl Mission {
                 && s.q_n_t.coords.iter().all(|x| x.is_finite())
                 && s.sun_n.iter().all(|x| x.is_finite())
                 && s.q_n_c
-                    .is_none_or(|q| q.coords.iter().all(|x| x.is_finite()));
+                    .is_none_or(|q| q.coords.iter().all(|x| x.is_finite()))
+                && s.w_n_t.is_none_or(|w| w.iter().all(|x| x.is_finite()));
             if !finite {
                 return Err(format!("sample {i} has a non-finite value"));
             }

@@ -43,14 +43,25 @@
 //! (ψ ≈ π within a leg) is an error.
 //!
 //! # Angular velocities ([`angular_velocity`])
-//! For a sequence `R_a_b(t_k)`, eq. 2.19–2.21: ω_k = log(R(t_j) R(t_i)ᵀ)/(t_j − t_i) with
-//! (i, j) = (k−1, k+1) inside (central) and (0, 1), (n−2, n−1) at the ends (one-sided). This is
-//! the angular velocity of b relative to a, in a-components (Ṙ_a_b = [ω]× R_a_b). The log map is
-//! computed from the quaternion as 2·atan2(|q_v|, q_w) q_v/|q_v|, accurate at small angles
-//! (unlike acos of the trace, eq. 2.20, which loses everything below ~10⁻⁸ rad).
+//! For a sequence `R_a_b(t_k)`, eq. 2.19–2.21 with the attitudes interpolated by slerp (a
+//! constant rate per interval, as [`crate::ccsds::AemSegment::attitude_at`] does): on interval
+//! k the exact derivative is ω_{k+½} = log(R_{k+1} R_kᵀ)/(t_{k+1} − t_k); at a sample between
+//! two intervals of lengths h₁, h₂, ω_k = (h₂ ω_{k−½} + h₁ ω_{k+½})/(h₁ + h₂) (second order, and
+//! exact when the two agree — a uniform spin, sampled at any steps below half a turn); at the
+//! ends, the adjacent interval's rate (one-sided). This is the angular velocity of b relative
+//! to a, in a-components (Ṙ_a_b = [ω]× R_a_b). The log map is computed from the quaternion as
+//! 2·atan2(|q_v|, q_w) q_v/|q_v|, accurate at small angles (unlike acos of the trace,
+//! eq. 2.20, which loses everything below ~10⁻⁸ rad).
 //! - [`LegSample::w_s_n`] = ω of {S} relative to {N} in {S} = −(output for `R_S/N`), unscaled.
-//! - [`LegSample::w_s_t`], [`LegSample::w_s_c`]: outputs for `R_S/T = R_S/N R_N/T` and
-//!   `R_S/C = R_S/N R_N/C`, divided by δ_T.
+//! - The target's ᴺω_T/N ([`target_angular_velocity`]): the mission's rates
+//!   ([`Mission`]'s `w_n_t`: the file's, or the exact spin of the embedded mission) where it
+//!   gives them, else the output for the mission's `R_N/T` over the whole mission.
+//! - The camera's ᴺω_C/N: the output for the leg's `R_N/C`.
+//! - [`LegSample::w_s_t`], [`LegSample::w_s_c`]: ˢω_X/S = R_S/N ᴺω_X/N − ˢω_S/N (from
+//!   R_S/X = R_S/N R_N/X), divided by δ_T. Composing the rates, rather than differencing
+//!   `R_S/T` itself, keeps the target's rate exact: the same ω_S/N enters ˢv (transport theorem)
+//!   and ˢω_S/T, so it cancels from the relative velocity ᵀv = R_T/S (ˢv − ˢω_T/S × ˢr) =
+//!   R_T/N (ᴺv − ᴺω_T/N × ᴺr), and from ᴺv rebuilt in {N}.
 //!
 //! # Transport theorem ([`transport`])
 //! ˢr = R_S/N ᴺr, so ˢv = R_S/N ᴺv + Ṙ_S/N ᴺr = R_S/N ᴺv + ω_{N/S} × ˢr
@@ -337,39 +348,60 @@ pub fn slice(m: &Mission, settings: &Settings) -> Vec<Slice> {
 
 /// Robust log map of a rotation: the rotation vector φ (axis × angle, |φ| ≤ π) with R = exp([φ]×).
 pub fn log_so3(r: &Rotation3<f64>) -> Vector3<f64> {
-    let q = UnitQuaternion::from_rotation_matrix(r);
-    let mut w = q.w;
-    let mut v = q.imag();
-    if w < 0.0 {
-        w = -w;
-        v = -v;
-    }
-    let s = v.norm();
-    if s == 0.0 {
-        return Vector3::zeros();
-    }
-    v * (2.0 * s.atan2(w) / s)
+    crate::ccsds::rotation_vector(&UnitQuaternion::from_rotation_matrix(r))
 }
 
-/// Angular velocities of a rotation sequence `R_a_b(t_k)` (eq. 2.19–2.21 with a robust log map;
-/// central differences inside, one-sided at the ends): ω of b relative to a, in a. Fewer than 2
-/// samples give zeros. `t` must increase strictly and have the same length.
+/// Angular velocities of a rotation sequence `R_a_b(t_k)`: the derivative of its slerp
+/// interpolation (eq. 2.19–2.21 with a robust log map; per-interval rates, weighted at the
+/// samples, one-sided at the ends, see the module doc): ω of b relative to a, in a. Fewer than
+/// 2 samples give zeros. `t` must increase strictly and have the same length.
 pub fn angular_velocity(rotations: &[Rotation3<f64>], t: &[f64]) -> Vec<Vector3<f64>> {
     let n = rotations.len().min(t.len());
     if n < 2 {
         return vec![Vector3::zeros(); n];
     }
+    let interval: Vec<(Vector3<f64>, f64)> = (0..n - 1)
+        .map(|i| {
+            let h = t[i + 1] - t[i];
+            (
+                log_so3(&(rotations[i + 1] * rotations[i].transpose())) / h,
+                h,
+            )
+        })
+        .collect();
     (0..n)
         .map(|k| {
-            let (i, j) = if k == 0 {
-                (0, 1)
+            if k == 0 {
+                interval[0].0
             } else if k == n - 1 {
-                (n - 2, n - 1)
+                interval[n - 2].0
             } else {
-                (k - 1, k + 1)
-            };
-            log_so3(&(rotations[j] * rotations[i].transpose())) / (t[j] - t[i])
+                let ((w1, h1), (w2, h2)) = (interval[k - 1], interval[k]);
+                (w1 * h2 + w2 * h1) / (h1 + h2)
+            }
         })
+        .collect()
+}
+
+/// ᴺω_T/N per mission sample, rad/s: the mission's [`crate::mission::MissionSample::w_n_t`]
+/// where given, else [`angular_velocity`] of the mission's `R_N/T` (all samples; the attitude
+/// is continuous across manoeuvres).
+pub fn target_angular_velocity(m: &Mission) -> Vec<Vector3<f64>> {
+    let derived = if m.samples.iter().all(|s| s.w_n_t.is_some()) {
+        Vec::new()
+    } else {
+        let rots: Vec<Rotation3<f64>> = m
+            .samples
+            .iter()
+            .map(|s| s.q_n_t.to_rotation_matrix())
+            .collect();
+        let t: Vec<f64> = m.samples.iter().map(|s| s.t).collect();
+        angular_velocity(&rots, &t)
+    };
+    m.samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| s.w_n_t.unwrap_or_else(|| derived[k]))
         .collect()
 }
 
@@ -464,6 +496,7 @@ pub fn legs(m: &Mission, settings: &Settings) -> Result<Vec<Leg>, PreprocessErro
     settings.validate()?;
     m.validate().map_err(PreprocessError::Mission)?;
     let slices = slice(m, settings);
+    let w_n_t_all = target_angular_velocity(m);
     let mut out = Vec::with_capacity(slices.len());
     for sl in slices {
         let (a, b) = sl.range;
@@ -510,8 +543,8 @@ pub fn legs(m: &Mission, settings: &Settings) -> Result<Vec<Leg>, PreprocessErro
             .map(|(rnc, rsn)| rsn * rnc)
             .collect();
         let w_n_s = angular_velocity(&r_s_n_seq, &t); // ω_{N/S} in {S}
-        let w_s_t = angular_velocity(&r_s_t, &t);
-        let w_s_c = angular_velocity(&r_s_c, &t);
+        let w_n_t = &w_n_t_all[a..=b]; // ᴺω_T/N
+        let w_n_c = angular_velocity(&r_n_c, &t); // ᴺω_C/N
         let duration = t[t.len() - 1] - t[0];
         let delta_t = match settings.time_scale {
             TimeScale::Factor(f) => f,
@@ -529,8 +562,9 @@ pub fn legs(m: &Mission, settings: &Settings) -> Result<Vec<Leg>, PreprocessErro
                     v_s: delta_l / delta_t * transport(&r_s_n_seq[i], &w_s_n, &s.r_n, &s.v_n),
                     r_s_t: r_s_t[i],
                     r_s_c: r_s_c[i],
-                    w_s_t: w_s_t[i] / delta_t,
-                    w_s_c: w_s_c[i] / delta_t,
+                    // ˢω_X/S = R_S/N ᴺω_X/N − ˢω_S/N (module doc).
+                    w_s_t: (r_s_n_seq[i] * w_n_t[i] - w_s_n) / delta_t,
+                    w_s_c: (r_s_n_seq[i] * w_n_c[i] - w_s_n) / delta_t,
                     r_s_n: r_s_n_seq[i],
                     w_s_n,
                 }

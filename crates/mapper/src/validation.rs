@@ -1,9 +1,16 @@
 //! Validation of a mapped leg (thesis sec. 2.3.4): everything is reconstructed from the joint
-//! trajectories alone (FK of `q`, FK velocities `J(q) q̇`) and compared with the leg.
+//! trajectories alone (FK of `q`, FK velocities `J(q) q̇`) and compared with the mission
+//! ([`validate_leg_with_mission`]) or, when only the leg is at hand, with the leg
+//! ([`validate_leg`]).
 //!
 //! 1. **Trajectory validation** in {T} and in {N}: ᵀr_C, ᵀv_C, R_T/C, ᵀŝ and the phase angle;
 //!    ᴺr_C, ᴺv_C, R_N/C, R_N/T, ᴺŝ using the stored pre-processing rotations `R_S/N`, `ω_S/N`
-//!    and x (`R_N/G = R_N/S R_S/F R_F/R R_R/O`).
+//!    and x (`R_N/G = R_N/S R_S/F R_F/R R_R/O`). Against the mission, the references are its
+//!    own samples, scaled to facility units: ᴺr, ᴺv, R_N/T, ᴺŝ, R_N/C where it gives one (else
+//!    the pre-processing's pointing), ᴺω_T/N ([`crate::preprocess::target_angular_velocity`]:
+//!    the mission's rates, or the derivative of its attitude interpolation), so that
+//!    ᵀr = R_T/N ᴺr and ᵀv = R_T/N (ᴺv − ᴺω_T/N × ᴺr). Against the leg, they are the leg's
+//!    ˢr, ˢv, R_S/T, R_S/C, ˢω_T/S carried back through `R_S/N`, `ω_S/N`.
 //! 2. **Robotics validation**: IVK joint rates against differentiated IK joints (second-order
 //!    differences on the possibly non-uniform time grid; one-sided at the ends) and
 //!    trapezoid-integrated IVK rates against the IK joints, per joint.
@@ -31,6 +38,7 @@ use crate::eval::{LegEval, X};
 use crate::facility::Facility;
 use crate::leg::{Leg, LegSample, Scaling};
 use crate::mission::Mission;
+use crate::preprocess::target_angular_velocity;
 
 /// Number of mock-up surface points used by [`validate_leg`] for the camera emulation and the
 /// invariance checks.
@@ -265,12 +273,33 @@ impl Chain {
 }
 
 /// Validates a leg evaluation `eval` (from [`MapperCore::evaluate`] on `leg` in `facility`)
-/// from its joint trajectories; see the module docs for what is measured.
+/// from its joint trajectories against the leg itself; see the module docs for what is
+/// measured. Prefer [`validate_leg_with_mission`] when the mission is at hand.
 ///
 /// Never fails: problems that stop the validation (an invalid facility, an empty leg) are
 /// reported in [`ValidationReport::error`]; samples that cannot be reconstructed are counted
 /// in [`ValidationReport::skipped_samples`].
 pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> ValidationReport {
+    validate(facility, leg, eval, None)
+}
+
+/// [`validate_leg`] with the trajectory references taken from `mission` (the one `leg` was
+/// pre-processed from), not from the leg: see the module docs. Samples whose mission index is
+/// not in `mission` are counted in [`ValidationReport::skipped_samples`].
+pub fn validate_leg_with_mission(
+    facility: &Facility,
+    leg: &Leg,
+    eval: &LegEval,
+    mission: &Mission,
+) -> ValidationReport {
+    let rates = target_angular_velocity(mission);
+    validate(facility, leg, eval, Some((mission, &rates)))
+}
+
+/// The mission and its ᴺω_T/N per sample.
+type Truth<'m> = Option<(&'m Mission, &'m [Vector3<f64>])>;
+
+fn validate(facility: &Facility, leg: &Leg, eval: &LegEval, truth: Truth<'_>) -> ValidationReport {
     let mut report = ValidationReport {
         leg_id: leg.id,
         x: eval.x,
@@ -310,6 +339,14 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
             report.skipped_samples += 1;
             continue;
         };
+        let refs = match truth {
+            None => Some(References::from_leg(s, leg)),
+            Some((m, rates)) => References::from_mission(s, leg, m, rates),
+        };
+        let Some(refs) = refs else {
+            report.skipped_samples += 1;
+            continue;
+        };
         let r0 = &se.robots[0];
         let r1 = &se.robots[1];
         let Some(rec) = reconstruct(robots, [&r0.q, &r1.q], [&r0.qdot, &r1.qdot]) else {
@@ -339,7 +376,7 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
                 e.damped_samples += 1;
             }
         }
-        validate_sample(s, leg, &rec, &chain, &mut acc_t, &mut acc_n);
+        validate_sample(s, &refs, &rec, &chain, &mut acc_t, &mut acc_n);
 
         // Camera emulation and invariance.
         let r_s_t = s.r_s_t.matrix();
@@ -394,9 +431,76 @@ pub fn validate_leg(facility: &Facility, leg: &Leg, eval: &LegEval) -> Validatio
     report
 }
 
+/// The references of one sample, facility units: {T} (r, v, R_T/C, ŝ) and {N} (r, v, R_N/C,
+/// R_N/T, ŝ).
+struct References {
+    t: (Vector3<f64>, Vector3<f64>, Matrix3<f64>, Vector3<f64>),
+    n: (
+        Vector3<f64>,
+        Vector3<f64>,
+        Matrix3<f64>,
+        Matrix3<f64>,
+        Vector3<f64>,
+    ),
+}
+
+impl References {
+    /// From the leg: ᵀr = R_S/Tᵀ ˢr, ᵀv = R_S/Tᵀ (ˢv − ˢω_T/S × ˢr), ᴺr = R_N/S ˢr,
+    /// ᴺv = R_N/S (ˢv + ω_S/N × ˢr).
+    fn from_leg(s: &LegSample, leg: &Leg) -> References {
+        let r_s_t = s.r_s_t.matrix();
+        let r_n_s = s.r_s_n.matrix().transpose();
+        let w_sn = s.w_s_n / leg.scaling.delta_t;
+        References {
+            t: (
+                r_s_t.transpose() * s.r_s,
+                r_s_t.transpose() * (s.v_s - s.w_s_t.cross(&s.r_s)),
+                r_s_t.transpose() * s.r_s_c.matrix(),
+                r_s_t.transpose() * leg.sun_s.into_inner(),
+            ),
+            n: (
+                r_n_s * s.r_s,
+                r_n_s * (s.v_s + w_sn.cross(&s.r_s)),
+                r_n_s * s.r_s_c.matrix(),
+                r_n_s * s.r_s_t.matrix(),
+                r_n_s * leg.sun_s.into_inner(),
+            ),
+        }
+    }
+
+    /// From the mission sample of `s`, scaled (module docs); `None` if it is not in `m`.
+    fn from_mission(
+        s: &LegSample,
+        leg: &Leg,
+        m: &Mission,
+        rates: &[Vector3<f64>],
+    ) -> Option<References> {
+        let ms = m.samples.get(s.mission_index)?;
+        let w = rates.get(s.mission_index)?;
+        let Scaling { delta_l, delta_t } = leg.scaling;
+        let r_n_t = ms.q_n_t.to_rotation_matrix().into_inner();
+        let r_t_n = r_n_t.transpose();
+        let r_n_c = match ms.q_n_c {
+            Some(q) => q.to_rotation_matrix().into_inner(),
+            None => s.r_s_n.matrix().transpose() * s.r_s_c.matrix(),
+        };
+        let (r, v) = (ms.r_n * delta_l, ms.v_n * (delta_l / delta_t));
+        let sun = ms.sun_n.into_inner();
+        Some(References {
+            t: (
+                r_t_n * r,
+                r_t_n * (v - (w / delta_t).cross(&r)),
+                r_t_n * r_n_c,
+                r_t_n * sun,
+            ),
+            n: (r, v, r_n_c, r_n_t, sun),
+        })
+    }
+}
+
 fn validate_sample(
     s: &LegSample,
-    leg: &Leg,
+    refs: &References,
     rec: &Reconstructed,
     chain: &Chain,
     acc_t: &mut FrameAcc,
@@ -415,36 +519,25 @@ fn validate_sample(
     let t_v = r_t_g * dv - (r_t_g * w_t).cross(&t_r);
     let t_r_t_c = r_t_g * r_g_c;
     let t_sun = r_t_g * sun;
-    // Reference from the leg: ᵀr = R_S/Tᵀ ˢr, ᵀv = R_S/Tᵀ (ˢv − ˢω_S/T × ˢr).
-    let r_s_t = s.r_s_t.matrix();
-    let ref_r = r_s_t.transpose() * s.r_s;
-    let ref_v = r_s_t.transpose() * (s.v_s - s.w_s_t.cross(&s.r_s));
-    let ref_r_t_c = r_s_t.transpose() * s.r_s_c.matrix();
-    let ref_sun = r_s_t.transpose() * leg.sun_s.into_inner();
+    let (ref_r, ref_v, ref_r_t_c, ref_sun) = &refs.t;
     acc_t.add(
-        (&t_r, &ref_r),
-        (&t_v, &ref_v),
-        (&t_r_t_c, &ref_r_t_c),
+        (&t_r, ref_r),
+        (&t_v, ref_v),
+        (&t_r_t_c, ref_r_t_c),
         None,
-        (&t_sun, &ref_sun),
+        (&t_sun, ref_sun),
     );
 
     // {N}: R_N/G = R_N/S R_S/G(t), R_S/G = (R_O/R R_R/F R_F/S)ᵀ.
     let n = reconstruct_n(s, rec, chain);
     let (n_r, n_v, n_r_n_c, n_r_n_t, n_sun) = (n.r, n.v, n.r_n_c, n.r_n_t, n.sun);
-    let r_n_s = s.r_s_n.matrix().transpose();
-    let ref_n_r = r_n_s * s.r_s;
-    let w_sn = s.w_s_n / chain.delta_t;
-    let ref_n_v = r_n_s * (s.v_s + w_sn.cross(&s.r_s));
-    let ref_n_c = r_n_s * s.r_s_c.matrix();
-    let ref_n_t = r_n_s * s.r_s_t.matrix();
-    let ref_n_sun = r_n_s * leg.sun_s.into_inner();
+    let (ref_n_r, ref_n_v, ref_n_c, ref_n_t, ref_n_sun) = &refs.n;
     acc_n.add(
-        (&n_r, &ref_n_r),
-        (&n_v, &ref_n_v),
-        (&n_r_n_c, &ref_n_c),
-        Some((&n_r_n_t, &ref_n_t)),
-        (&n_sun, &ref_n_sun),
+        (&n_r, ref_n_r),
+        (&n_v, ref_n_v),
+        (&n_r_n_c, ref_n_c),
+        Some((&n_r_n_t, ref_n_t)),
+        (&n_sun, ref_n_sun),
     );
 }
 
@@ -480,9 +573,9 @@ fn reconstruct_n(s: &LegSample, rec: &Reconstructed, chain: &Chain) -> NState {
 /// ᴺr = ᴺr′/δ_L, ᴺv = ᴺv′ δ_T/δ_L): every evaluated sample's reconstruction (FK of the joint
 /// plan, the leg's `R_S/N`, `ω_S/N` and x) against `mission.samples[mission_index]`.
 ///
-/// Unlike [`validate_leg`], this also measures the pre-processing: the velocity error
-/// includes the finite-difference `ω_S/N` of eq. 2.19–2.21 (the thesis' Fig. 3.22), and the
-/// camera attitude is compared only when the mission gives `R_N/C`
+/// Unlike [`validate_leg`], this also measures the pre-processing (the thesis' Fig. 3.22);
+/// the finite-difference `ω_S/N` of eq. 2.19–2.21 enters both ˢv and the reconstruction and
+/// cancels from ᴺv. The camera attitude is compared only when the mission gives `R_N/C`
 /// (`camera_attitude_rad` is 0 otherwise).
 ///
 /// # Errors

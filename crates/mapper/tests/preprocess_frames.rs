@@ -169,6 +169,7 @@ fn turning_sun_mission(omega_sun: f64, with_c: bool) -> Mission {
                 )),
                 q_n_c: with_c
                     .then(|| UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 1e-4 * t)),
+                w_n_t: None,
             }
         })
         .collect();
@@ -225,11 +226,10 @@ fn legs_in_the_sun_fixed_frame() {
             // Target angular velocity in {S}, scaled: ω_{T/S} = R_S/N(ω_{T/N} − ω_{S/N}).
             let w_t_n = ms.q_n_t * Vector3::z() * 1.4e-4;
             let truth = (s.r_s_n * w_t_n - s.w_s_n) / dt;
-            // Central differences of a product of two constant-rate rotations are second order:
-            // the error scales with |ω_S/N| |ω_T/N| Δt² (≈ 4e-6 relative with this exaggerated
-            // Sun rate; 50× smaller for the real Sun motion).
+            // Composed from the exact derivatives of both uniform rotations (differencing the
+            // product R_S/T itself was second order: 4e-6 relative with this Sun rate).
             assert!(
-                (s.w_s_t - truth).norm() < 2e-5 * truth.norm(),
+                (s.w_s_t - truth).norm() < 1e-12 * truth.norm(),
                 "{} vs {truth}",
                 s.w_s_t
             );

@@ -36,6 +36,7 @@ fn synthetic(noise: f64, q_n_t: UnitQuaternion<f64>) -> Mission {
             q_n_t,
             sun_n: Vector3::x_axis(),
             q_n_c: None,
+            w_n_t: None,
         });
         // Sample k+1 is reached with sample k's velocity: at a manoeuvre sample the position is
         // continuous and only the velocity jumps.

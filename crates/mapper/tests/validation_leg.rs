@@ -217,6 +217,7 @@ fn plan_matches_the_mission_in_real_units() {
                 q_n_t: UnitQuaternion::from_rotation_matrix(&(r_n_s * s.r_s_t)),
                 sun_n: nalgebra::Unit::new_normalize(r_n_s * leg.sun_s.into_inner()),
                 q_n_c: Some(UnitQuaternion::from_rotation_matrix(&(r_n_s * s.r_s_c))),
+                w_n_t: None,
             }
         })
         .collect();

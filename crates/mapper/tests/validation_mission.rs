@@ -35,7 +35,9 @@ use mapper::facility::Facility;
 use mapper::leg::{Hemisphere, Leg};
 use mapper::legs::{downsample_indices, initial_guess};
 use mapper::preprocess::{legs, Settings};
-use mapper::validation::{invariance, validate_against_mission, validate_leg, ValidationReport};
+use mapper::validation::{
+    invariance, validate_against_mission, validate_leg, validate_leg_with_mission, ValidationReport,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -548,4 +550,91 @@ fn summary_of_the_worst_errors() {
             c.x
         );
     }
+}
+
+/// Velocities rebuilt from the joint states alone — gp12-kin FK and `J(q) q̇` of both robots,
+/// none of the validation module — against the embedded mission's own truth: its ᴺr, ᴺv
+/// samples and the analytic uniform spin of Itokawa (ᴺω_T/N = spin rate × pole), so
+/// ᵀv = R_T/N (ᴺv − ᴺω_T/N × ᴺr). Target (issue 10): ≤ 1e-12 relative.
+#[test]
+fn plan_velocity_in_t_matches_the_analytic_spin_truth() {
+    use gp12_kin::{fk, jacobian};
+    use nalgebra::{Vector3, Vector6};
+    let (f, _) = setup();
+    let m = mapper::itokawa::mission();
+    let w_n_t = mapper::itokawa::pole_n().into_inner() * mapper::itokawa::spin_rate();
+    let mut worst: f64 = 0.0;
+    for c in cases() {
+        let core = MapperCore::new(f, &c.leg).expect("core");
+        let robots = core.robots();
+        let sc = c.leg.scaling;
+        let (mut dv_max, mut v_max) = (0.0_f64, 0.0_f64);
+        for se in &c.eval.samples {
+            let ms = &m.samples[c.leg.samples[se.index].mission_index];
+            let mut pose = [nalgebra::Isometry3::identity(); 2];
+            let mut tw = [Vector6::zeros(); 2];
+            for r in 0..2 {
+                pose[r] = fk(&robots[r], &se.robots[r].q).expect("fk").t_g_ee;
+                tw[r] = jacobian(&robots[r], &se.robots[r].q).expect("jacobian")
+                    * Vector6::from_column_slice(&se.robots[r].qdot);
+            }
+            let lin = |t: &Vector6<f64>| Vector3::new(t[3], t[4], t[5]);
+            let ang = |t: &Vector6<f64>| Vector3::new(t[0], t[1], t[2]);
+            let dp = pose[0].translation.vector - pose[1].translation.vector;
+            let dv = lin(&tw[0]) - lin(&tw[1]);
+            let r_g_t = pose[1].rotation.to_rotation_matrix();
+            // The relative velocity seen from the (rotating) mock-up, in real units.
+            let v_t = r_g_t.inverse() * (dv - ang(&tw[1]).cross(&dp)) * (sc.delta_t / sc.delta_l);
+            let truth = mapper::itokawa::r_n_t(ms.t).inverse() * (ms.v_n - w_n_t.cross(&ms.r_n));
+            dv_max = dv_max.max((v_t - truth).norm());
+            v_max = v_max.max(truth.norm());
+        }
+        let e = dv_max / v_max;
+        eprintln!(
+            "leg {}: ᵀv vs the analytic spin truth {e:.2e} relative",
+            c.leg.id
+        );
+        worst = worst.max(e);
+    }
+    eprintln!("worst ᵀv vs the analytic spin truth, relative: {worst:.2e}");
+    assert!(worst <= 1e-12, "ᵀv {worst:e}");
+}
+
+/// The validation report against the mission's own truth ([`validate_leg_with_mission`]: its
+/// ᴺr, ᴺv, R_N/T, ᴺŝ and exact spin rate, not the leg) meets 1e-12 everywhere, velocities
+/// included, in {T} and {N}.
+#[test]
+fn validation_against_the_mission_truth_is_exact() {
+    let (f, _) = setup();
+    let m = mapper::itokawa::mission();
+    let mut worst: [f64; 2] = [0.0; 2];
+    for c in cases() {
+        let id = c.leg.id;
+        let rep = validate_leg_with_mission(f, &c.leg, &c.eval, m);
+        assert!(rep.error.is_none(), "leg {id}: {rep:#?}");
+        assert_eq!(rep.samples, c.leg.samples.len(), "leg {id}");
+        assert_eq!(rep.skipped_samples, 0, "leg {id}");
+        for (k, fe) in [&rep.target_frame, &rep.inertial_frame]
+            .into_iter()
+            .enumerate()
+        {
+            assert!(fe.position_rel <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(fe.velocity_rel <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(fe.camera_attitude_rad <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(
+                fe.sun_rad <= 1e-12 && fe.phase_rad <= 1e-12,
+                "leg {id}: {fe:#?}"
+            );
+            worst[k] = worst[k].max(fe.velocity_rel);
+        }
+        let t = rep
+            .inertial_frame
+            .target_attitude_rad
+            .expect("R_N/T measured");
+        assert!(t <= 1e-12, "leg {id}: R_N/T {t:e}");
+    }
+    eprintln!(
+        "worst velocity vs the mission truth, relative: {{T}} {:.2e}, {{N}} {:.2e}",
+        worst[0], worst[1]
+    );
 }

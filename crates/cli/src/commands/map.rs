@@ -168,7 +168,8 @@ pub(crate) fn solve(
                 o.label
             );
         }
-        let report = mapper::validation::validate_leg(f, &o.leg, &o.eval);
+        let report =
+            mapper::validation::validate_leg_with_mission(f, &o.leg, &o.eval, &config.mission);
         let mut validation = BTreeMap::new();
         flatten("", &serde_json::to_value(&report)?, &mut validation);
         validation.remove("leg_id");

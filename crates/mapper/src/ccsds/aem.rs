@@ -13,15 +13,25 @@
 //!   the direction is A→B (an `ATTITUDE_DIR` keyword, if present, is honoured).
 //!
 //! Supported `ATTITUDE_TYPE`s: `QUATERNION`, `QUATERNION/DERIVATIVE`, `QUATERNION/RATE` (1.0),
-//! `QUATERNION/ANGVEL` (2.0); only the quaternion is kept. Euler angles, spin and the other
-//! types are refused with [`InputErrorKind::UnsupportedAttitudeType`]. Quaternions whose norm
-//! differs from 1 by more than [`crate::input_error::QUATERNION_NORM_TOLERANCE`] are refused,
-//! the others renormalised.
+//! `QUATERNION/ANGVEL` (2.0). Euler angles, spin and the other types are refused with
+//! [`InputErrorKind::UnsupportedAttitudeType`]. Quaternions whose norm differs from 1 by more
+//! than [`crate::input_error::QUATERNION_NORM_TOLERANCE`] are refused, the others renormalised.
+//!
+//! Angular rates ([`AttitudeRecord::w_a`], always ᴬω_B/A: the angular velocity of frame B
+//! relative to frame A in A components, rad/s):
+//! - `QUATERNION/RATE` (1.0) and `QUATERNION/ANGVEL` (2.0): three rates in deg/s (a unit
+//!   annotation, if any, must be `[deg/s]`), the angular velocity of the direction's *to*
+//!   frame relative to its *from* frame (B relative to A for `A2B`, A relative to B for `B2A`,
+//!   the Orekit reading), in the components of `RATE_FRAME` (1.0: `REF_FRAME_A` or
+//!   `REF_FRAME_B`) or `ANGVEL_FRAME` (2.0: the name of frame A or B); the keyword is required.
+//! - `QUATERNION/DERIVATIVE`: the derivative of the written quaternion (1/s, same order as
+//!   the quaternion); ω = 2 q̇ ⊗ q* (spatial) of the written rotation, turned into ᴬω_B/A.
+//! - `QUATERNION`: none; [`AemSegment::rate_at`] then differentiates the slerp interpolation.
 
 use std::path::{Path, PathBuf};
 
 use hifitime::{Epoch, TimeScale};
-use nalgebra::{Quaternion, UnitQuaternion};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::kvn::{self, Item};
 use super::oem::data_values;
@@ -30,6 +40,10 @@ use super::{
     read_message, record_epoch, segment_times, unknown_keyword,
 };
 use crate::input_error::{InputError, InputErrorKind, Result, QUATERNION_NORM_TOLERANCE};
+
+const NO_UNIT: &[(&str, f64)] = &[("", 1.0), ("-", 1.0)];
+const DEG_PER_S: &[(&str, f64)] = &[("deg/s", std::f64::consts::PI / 180.0)];
+const PER_S: &[(&str, f64)] = &[("1/s", 1.0)];
 
 const HEADER_KEYS: &[&str] = &[
     "CCSDS_AEM_VERS",
@@ -106,6 +120,8 @@ pub struct AemMetadata {
     /// `INTERPOLATION_METHOD`, as written (records are slerped regardless, see
     /// [`AemSegment::attitude_at`]).
     pub interpolation_method: Option<String>,
+    /// For the rate types, whether the rates are given in frame A (`false`: in frame B).
+    pub rates_in_a: Option<bool>,
     /// Line of `META_START`.
     pub line: usize,
 }
@@ -120,6 +136,9 @@ pub struct AttitudeRecord {
     /// `R_A/B`: maps vectors in `REF_FRAME_B` components to `REF_FRAME_A` components, whatever
     /// the file's direction and order keywords (renormalised).
     pub q_a_b: UnitQuaternion<f64>,
+    /// ᴬω_B/A, the angular velocity of frame B relative to frame A in A components (rad/s),
+    /// for the attitude types that carry rates (see the module docs).
+    pub w_a: Option<Vector3<f64>>,
 }
 
 /// One AEM segment.
@@ -260,6 +279,42 @@ fn parse_segment(
             |other| format!("`{other}` (expected FIRST or LAST)"),
         )?,
     };
+    let rates_in_a = match attitude_type.as_str() {
+        "QUATERNION/RATE" | "QUATERNION/ANGVEL" => {
+            let key = if v2 { "ANGVEL_FRAME" } else { "RATE_FRAME" };
+            let Some((v, line)) = block.get(key) else {
+                return Err(missing_keyword(file, meta_line, key, key));
+            };
+            let u = v.trim().to_ascii_uppercase();
+            let in_a = if v2 {
+                if u.eq_ignore_ascii_case(&ref_frame_a) {
+                    true
+                } else if u.eq_ignore_ascii_case(&ref_frame_b) {
+                    false
+                } else {
+                    return Err(InputError::new(
+                        file,
+                        line,
+                        key,
+                        InputErrorKind::InvalidValue(format!(
+                            "`{v}` is neither REF_FRAME_A ({ref_frame_a}) nor REF_FRAME_B ({ref_frame_b})"
+                        )),
+                    ));
+                }
+            } else {
+                keyword_choice(
+                    v,
+                    &[("REF_FRAME_A", true), ("REF_FRAME_B", false)],
+                    key,
+                    line,
+                    file,
+                    |other| format!("`{other}` (expected REF_FRAME_A or REF_FRAME_B)"),
+                )?
+            };
+            Some(in_a)
+        }
+        _ => None,
+    };
     let metadata = AemMetadata {
         object_name,
         object_id,
@@ -274,6 +329,7 @@ fn parse_segment(
         attitude_type,
         quaternion_order,
         interpolation_method: block.get("INTERPOLATION_METHOD").map(|v| v.0.to_string()),
+        rates_in_a,
         line: meta_line,
     };
 
@@ -291,14 +347,35 @@ fn parse_segment(
             },
         }
     }
-    let fields: [&'static str; 8] = match quaternion_order {
-        QuaternionOrder::ScalarFirst => [
-            "QC", "Q1", "Q2", "Q3", "QC_DOT", "Q1_DOT", "Q2_DOT", "Q3_DOT",
-        ],
-        QuaternionOrder::ScalarLast => [
-            "Q1", "Q2", "Q3", "QC", "Q1_DOT", "Q2_DOT", "Q3_DOT", "QC_DOT",
-        ],
+    let quaternion_fields: [&'static str; 4] = match quaternion_order {
+        QuaternionOrder::ScalarFirst => ["QC", "Q1", "Q2", "Q3"],
+        QuaternionOrder::ScalarLast => ["Q1", "Q2", "Q3", "QC"],
     };
+    let rate_fields: &[&'static str] = match (metadata.attitude_type.as_str(), quaternion_order) {
+        ("QUATERNION/DERIVATIVE", QuaternionOrder::ScalarFirst) => {
+            &["QC_DOT", "Q1_DOT", "Q2_DOT", "Q3_DOT"]
+        }
+        ("QUATERNION/DERIVATIVE", QuaternionOrder::ScalarLast) => {
+            &["Q1_DOT", "Q2_DOT", "Q3_DOT", "QC_DOT"]
+        }
+        ("QUATERNION/ANGVEL", _) => &["ANGVEL_X", "ANGVEL_Y", "ANGVEL_Z"],
+        ("QUATERNION/RATE", _) => &["X_RATE", "Y_RATE", "Z_RATE"],
+        _ => &[],
+    };
+    let fields: Vec<&'static str> = quaternion_fields
+        .iter()
+        .chain(rate_fields)
+        .copied()
+        .collect();
+    // Unit annotations: none on quaternions, deg/s on rates, 1/s on quaternion derivatives.
+    let rate_unit: &[(&str, f64)] = if rate_fields.len() == 3 {
+        DEG_PER_S
+    } else {
+        PER_S
+    };
+    let units: Vec<&[(&str, f64)]> = (0..fields.len())
+        .map(|i| if i < 4 { NO_UNIT } else { rate_unit })
+        .collect();
     let mut records: Vec<AttitudeRecord> = Vec::new();
     loop {
         let Some(l) = lines.get(*pos) else {
@@ -325,7 +402,7 @@ fn parse_segment(
             Item::Bare(t) => {
                 let epoch_text = t[0];
                 let epoch = record_epoch(epoch_text, scale, l.no, file)?;
-                let vals = data_values(&t[1..], &[], &fields, l.no, file)?;
+                let vals = data_values(&t[1..], &units, &fields, l.no, file)?;
                 if vals.len() != count {
                     return Err(InputError::new(
                         file,
@@ -357,8 +434,36 @@ fn parse_segment(
                     AttitudeDir::A2B => q,
                     AttitudeDir::B2A => q.inverse(),
                 };
+                let sign = match attitude_dir {
+                    AttitudeDir::A2B => 1.0,
+                    AttitudeDir::B2A => -1.0,
+                };
+                let w_a = match (metadata.rates_in_a, vals.len()) {
+                    // ω of the direction's "to" frame relative to its "from" frame.
+                    (Some(in_a), 7) => {
+                        let w = Vector3::new(vals[4], vals[5], vals[6]);
+                        Some(sign * if in_a { w } else { q_a_b * w })
+                    }
+                    (None, 8) => {
+                        let (dw, dx, dy, dz) = match quaternion_order {
+                            QuaternionOrder::ScalarFirst => (vals[4], vals[5], vals[6], vals[7]),
+                            QuaternionOrder::ScalarLast => (vals[7], vals[4], vals[5], vals[6]),
+                        };
+                        let qd = Quaternion::new(dw, dx, dy, dz);
+                        let qf = q.quaternion();
+                        // A2B: q = R_A/B, ᴬω_B/A = 2 q̇ q*; B2A: q = R_B/A, ᴬω_A/B = 2 q* q̇.
+                        let w = match attitude_dir {
+                            AttitudeDir::A2B => (qd * qf.conjugate()).imag() * 2.0,
+                            AttitudeDir::B2A => (qf.conjugate() * qd).imag() * -2.0,
+                        };
+                        Some(w)
+                    }
+                    _ => None,
+                };
                 let previous = records.last().map(|p| (p.epoch, p.line));
-                let same = records.last().is_some_and(|p| p.q_a_b == q_a_b);
+                let same = records
+                    .last()
+                    .is_some_and(|p| p.q_a_b == q_a_b && p.w_a == w_a);
                 if is_repeated_record(previous, epoch, same, epoch_text, l.no, file)? {
                     continue;
                 }
@@ -366,6 +471,7 @@ fn parse_segment(
                     epoch,
                     line: l.no,
                     q_a_b,
+                    w_a,
                 });
             }
         }
@@ -405,6 +511,21 @@ pub(crate) fn slerp(
     UnitQuaternion::new_normalize(qa * wa + qb * wb)
 }
 
+/// The rotation vector φ (axis × angle, |φ| ≤ π) of `q`, from 2·atan2(|q_v|, |q_w|): accurate
+/// at small angles, unlike an acos of the scalar part.
+pub(crate) fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (mut w, mut v) = (q.w, q.imag());
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    let s = v.norm();
+    if s == 0.0 {
+        return Vector3::zeros();
+    }
+    v * (2.0 * s.atan2(w) / s)
+}
+
 impl AemSegment {
     /// `R_A/B` at `t` by slerp between the bracketing records (exact at the records); `None`
     /// outside the data span. Slerp is exact for rotation at a constant rate about a fixed axis
@@ -420,5 +541,47 @@ impl AemSegment {
         }
         let s = (t - r[k].epoch).to_seconds() / (r[k + 1].epoch - r[k].epoch).to_seconds();
         Some(slerp(&r[k].q_a_b, &r[k + 1].q_a_b, s))
+    }
+
+    /// ᴬω_B/A at `t`, rad/s; `None` outside the data span.
+    ///
+    /// - Records with rates: the rates, linearly interpolated (in A components) between the
+    ///   bracketing records — exact for a constant rate about a fixed axis.
+    /// - Records without: the derivative of the slerp of [`AemSegment::attitude_at`]. Inside an
+    ///   interval it is constant, log(R_{k+1} R_kᵀ)/(t_{k+1} − t_k); at a record between two
+    ///   intervals, the two intervals' rates weighted by the opposite interval lengths (the
+    ///   second-order estimate of the derivative there, exact when the two agree as for a
+    ///   uniform spin); at the first and last records, the adjacent interval's rate; zero for
+    ///   a single record.
+    pub fn rate_at(&self, t: Epoch) -> Option<Vector3<f64>> {
+        let r = &self.records;
+        if t < r.first()?.epoch || t > r.last()?.epoch {
+            return None;
+        }
+        let k = r.partition_point(|x| x.epoch <= t).saturating_sub(1);
+        let dt = |i: usize| (r[i + 1].epoch - r[i].epoch).to_seconds();
+        if r.iter().all(|x| x.w_a.is_some()) {
+            let w = |i: usize| r[i].w_a.unwrap_or_default();
+            if r[k].epoch == t || k + 1 >= r.len() {
+                return Some(w(k));
+            }
+            let s = (t - r[k].epoch).to_seconds() / dt(k);
+            return Some(w(k) * (1.0 - s) + w(k + 1) * s);
+        }
+        if r.len() < 2 {
+            return Some(Vector3::zeros());
+        }
+        let interval = |i: usize| rotation_vector(&(r[i + 1].q_a_b * r[i].q_a_b.inverse())) / dt(i);
+        if r[k].epoch != t {
+            return Some(interval(k.min(r.len() - 2)));
+        }
+        Some(if k == 0 {
+            interval(0)
+        } else if k + 1 >= r.len() {
+            interval(k - 1)
+        } else {
+            let (h1, h2) = (dt(k - 1), dt(k));
+            (interval(k - 1) * h2 + interval(k) * h1) / (h1 + h2)
+        })
     }
 }

@@ -23,6 +23,7 @@ mod aem;
 pub(crate) mod kvn;
 mod oem;
 
+pub(crate) use aem::rotation_vector;
 pub use aem::{Aem, AemMetadata, AemSegment, AttitudeDir, AttitudeRecord, QuaternionOrder};
 pub use oem::{Interpolation, Oem, OemMetadata, OemSegment, StateVector};
 
