@@ -212,3 +212,42 @@ fn invalid_examples_refused_for_the_right_reason() {
         InputErrorKind::FieldCount { found: 5, .. }
     ));
 }
+
+/// The GSFC `QUATERNION/ANGVEL` segment of Orekit's AEMExample17 (MMS spinning at ~3 rpm),
+/// cut out of the message (its other segments are Euler/spin types we refuse): the rates are
+/// read in deg/s, in `ANGVEL_FRAME` = the body frame B, as B relative to A, and agree with the
+/// quaternions: R_{k+1} ≈ R_k exp([ᴮω̄] Δt) over the 10 s steps (183° each), ᴮω̄ the mean of the
+/// two records' body rates, within 5e-3 rad (measured 2.2e-3: the rates wander by ~0.02 deg/s);
+/// the opposite sign is off by 0.1 rad.
+#[test]
+fn orekit_angvel_rates_agree_with_their_quaternions() {
+    let Some(d) = examples() else { return };
+    let text = std::fs::read_to_string(d.join("valid/orekit__AEMExample17.txt")).unwrap();
+    let header: String = text
+        .lines()
+        .take_while(|l| l.trim() != "META_START")
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let at = text.find("ATTITUDE_TYPE  = QUATERNION/ANGVEL").unwrap();
+    let start = text[..at].rfind("META_START").unwrap();
+    let stop = at + text[at..].find("DATA_STOP").unwrap() + "DATA_STOP".len();
+    let aem = format!("{header}{}\n", &text[start..stop]);
+    let a = Aem::parse(&aem, Path::new("AEMExample17-angvel")).unwrap_or_else(|e| panic!("{e}"));
+    let seg = &a.segments[0];
+    assert_eq!(seg.records.len(), 10);
+    let (mut worst, mut worst_flipped) = (0.0_f64, f64::INFINITY);
+    for w in seg.records.windows(2) {
+        let dt = (w[1].epoch - w[0].epoch).to_seconds();
+        // The mean of the two records' body rates (they wander by ~0.02 deg/s).
+        let body = |r: &mapper::ccsds::AttitudeRecord| r.q_a_b.inverse() * r.w_a.expect("rates");
+        let wb = (body(&w[0]) + body(&w[1])) / 2.0;
+        // 18.29 deg/s about body +z.
+        assert!((wb.z.to_degrees() - 18.29).abs() < 0.02, "{wb}");
+        let step = |s: f64| w[0].q_a_b * nalgebra::UnitQuaternion::from_scaled_axis(wb * (s * dt));
+        worst = worst.max(step(1.0).angle_to(&w[1].q_a_b));
+        worst_flipped = worst_flipped.min(step(-1.0).angle_to(&w[1].q_a_b));
+    }
+    eprintln!("AEMExample17 ANGVEL: {worst:.1e} rad with the rates, {worst_flipped:.1e} flipped");
+    assert!(worst < 5e-3, "{worst}");
+    assert!(worst_flipped > 0.05, "{worst_flipped}");
+}
