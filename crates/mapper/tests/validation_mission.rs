@@ -7,8 +7,9 @@
 //! - trajectory reconstruction from FK alone in {T} and, through the stored `R_S/N`, `ω_S/N`
 //!   and x, in {N}: positions and attitudes ≤ 1e-12 (relative / rad), Sun direction and
 //!   phase ≤ 1e-12 rad, velocities ≤ 1e-9 relative; the same against the original mission
-//!   samples in real units (there ᴺv also carries the pre-processing's finite-difference
-//!   `ω_S/N`);
+//!   samples in real units, velocities ≤ 1e-12 (the pre-processing's `ω_S/N` enters ˢv and
+//!   the reconstruction alike and cancels), and against the mission's own truth in {T} and
+//!   {N} ([`validate_leg_with_mission`], and ᵀv from FK alone against the analytic spin);
 //! - robotics validation: IVK rates against central (inside) and one-sided (ends) differences
 //!   of the IK joints, and trapezoid-integrated IVK rates against the IK joints, within the
 //!   truncation bounds of the sample spacing h (`h²/6 · max|q⃛|`, `h/2 · max|q̈|`,
@@ -219,9 +220,9 @@ fn plan_matches_the_original_mission_in_real_units() {
         );
         // The mission gives no attitude (q_n_c = None): nothing to compare.
         assert_eq!(e.camera_attitude_rad, 0.0);
-        // ᴺv also carries the pre-processing's central-difference ω_S/N (the Sun turns
-        // ~3° in 72 h), a second-order error far below the 1e-9 target.
-        assert!(e.velocity_rel <= 1e-9, "leg {id}: {e:?}");
+        // The pre-processing's ω_S/N (differences of R_S/N) enters ˢv and the reconstruction
+        // alike and cancels from ᴺv.
+        assert!(e.velocity_rel <= 1e-12, "leg {id}: {e:?}");
         worst_v = worst_v.max(e.velocity_rel);
     }
     eprintln!("worst ᴺv vs mission, relative: {worst_v:.2e}");
@@ -263,9 +264,10 @@ const SAFETY: f64 = 3.0;
 /// the pre-processing's), max over the interior samples, rad/s, for `[R_S/C, R_S/T]`.
 ///
 /// The commanded twists inherit it, so the IVK rates carry it through J⁻¹ while the joints
-/// themselves do not: the spin of Itokawa composed with the slow turn of `R_S/N` gives a
-/// constant third-order (Baker–Campbell–Hausdorff) bias of a few 1e-12 rad/s even where the
-/// joints move uniformly (max|q⃛| ≈ 0), e.g. GP12₂ at the optimiser's x₂ ≈ 0.
+/// themselves do not. Since ˢω_T/S is composed from the exact spin rate (issue 10) only the
+/// camera's rate carries a differencing error; for `R_S/T` this estimate now measures the
+/// 2h difference's own Baker–Campbell–Hausdorff bias (a few 1e-12 rad/s) and only loosens the
+/// bound.
 fn twist_truncation(leg: &Leg) -> [f64; 2] {
     let s = &leg.samples;
     let mut out = [0.0_f64; 2];
