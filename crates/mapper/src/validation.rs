@@ -431,17 +431,19 @@ fn validate(facility: &Facility, leg: &Leg, eval: &LegEval, truth: Truth<'_>) ->
     report
 }
 
-/// The references of one sample, facility units: {T} (r, v, R_T/C, ŝ) and {N} (r, v, R_N/C,
-/// R_N/T, ŝ).
+/// The references of one sample in one frame, facility units: r_C, v_C, camera attitude, ŝ.
+struct FrameRef {
+    r: Vector3<f64>,
+    v: Vector3<f64>,
+    c: Matrix3<f64>,
+    sun: Vector3<f64>,
+}
+
+/// The references of one sample: {T}, {N} and `R_N/T`.
 struct References {
-    t: (Vector3<f64>, Vector3<f64>, Matrix3<f64>, Vector3<f64>),
-    n: (
-        Vector3<f64>,
-        Vector3<f64>,
-        Matrix3<f64>,
-        Matrix3<f64>,
-        Vector3<f64>,
-    ),
+    t: FrameRef,
+    n: FrameRef,
+    r_n_t: Matrix3<f64>,
 }
 
 impl References {
@@ -452,19 +454,19 @@ impl References {
         let r_n_s = s.r_s_n.matrix().transpose();
         let w_sn = s.w_s_n / leg.scaling.delta_t;
         References {
-            t: (
-                r_s_t.transpose() * s.r_s,
-                r_s_t.transpose() * (s.v_s - s.w_s_t.cross(&s.r_s)),
-                r_s_t.transpose() * s.r_s_c.matrix(),
-                r_s_t.transpose() * leg.sun_s.into_inner(),
-            ),
-            n: (
-                r_n_s * s.r_s,
-                r_n_s * (s.v_s + w_sn.cross(&s.r_s)),
-                r_n_s * s.r_s_c.matrix(),
-                r_n_s * s.r_s_t.matrix(),
-                r_n_s * leg.sun_s.into_inner(),
-            ),
+            t: FrameRef {
+                r: r_s_t.transpose() * s.r_s,
+                v: r_s_t.transpose() * (s.v_s - s.w_s_t.cross(&s.r_s)),
+                c: r_s_t.transpose() * s.r_s_c.matrix(),
+                sun: r_s_t.transpose() * leg.sun_s.into_inner(),
+            },
+            n: FrameRef {
+                r: r_n_s * s.r_s,
+                v: r_n_s * (s.v_s + w_sn.cross(&s.r_s)),
+                c: r_n_s * s.r_s_c.matrix(),
+                sun: r_n_s * leg.sun_s.into_inner(),
+            },
+            r_n_t: r_n_s * s.r_s_t.matrix(),
         }
     }
 
@@ -487,13 +489,19 @@ impl References {
         let (r, v) = (ms.r_n * delta_l, ms.v_n * (delta_l / delta_t));
         let sun = ms.sun_n.into_inner();
         Some(References {
-            t: (
-                r_t_n * r,
-                r_t_n * (v - (w / delta_t).cross(&r)),
-                r_t_n * r_n_c,
-                r_t_n * sun,
-            ),
-            n: (r, v, r_n_c, r_n_t, sun),
+            t: FrameRef {
+                r: r_t_n * r,
+                v: r_t_n * (v - (w / delta_t).cross(&r)),
+                c: r_t_n * r_n_c,
+                sun: r_t_n * sun,
+            },
+            n: FrameRef {
+                r,
+                v,
+                c: r_n_c,
+                sun,
+            },
+            r_n_t,
         })
     }
 }
@@ -519,25 +527,25 @@ fn validate_sample(
     let t_v = r_t_g * dv - (r_t_g * w_t).cross(&t_r);
     let t_r_t_c = r_t_g * r_g_c;
     let t_sun = r_t_g * sun;
-    let (ref_r, ref_v, ref_r_t_c, ref_sun) = &refs.t;
+    let rt = &refs.t;
     acc_t.add(
-        (&t_r, ref_r),
-        (&t_v, ref_v),
-        (&t_r_t_c, ref_r_t_c),
+        (&t_r, &rt.r),
+        (&t_v, &rt.v),
+        (&t_r_t_c, &rt.c),
         None,
-        (&t_sun, ref_sun),
+        (&t_sun, &rt.sun),
     );
 
     // {N}: R_N/G = R_N/S R_S/G(t), R_S/G = (R_O/R R_R/F R_F/S)ᵀ.
     let n = reconstruct_n(s, rec, chain);
     let (n_r, n_v, n_r_n_c, n_r_n_t, n_sun) = (n.r, n.v, n.r_n_c, n.r_n_t, n.sun);
-    let (ref_n_r, ref_n_v, ref_n_c, ref_n_t, ref_n_sun) = &refs.n;
+    let rn = &refs.n;
     acc_n.add(
-        (&n_r, ref_n_r),
-        (&n_v, ref_n_v),
-        (&n_r_n_c, ref_n_c),
-        Some((&n_r_n_t, ref_n_t)),
-        (&n_sun, ref_n_sun),
+        (&n_r, &rn.r),
+        (&n_v, &rn.v),
+        (&n_r_n_c, &rn.c),
+        Some((&n_r_n_t, &refs.r_n_t)),
+        (&n_sun, &rn.sun),
     );
 }
 
