@@ -7,8 +7,9 @@
 //! - trajectory reconstruction from FK alone in {T} and, through the stored `R_S/N`, `ω_S/N`
 //!   and x, in {N}: positions and attitudes ≤ 1e-12 (relative / rad), Sun direction and
 //!   phase ≤ 1e-12 rad, velocities ≤ 1e-9 relative; the same against the original mission
-//!   samples in real units (there ᴺv also carries the pre-processing's finite-difference
-//!   `ω_S/N`);
+//!   samples in real units, velocities ≤ 1e-12 (the pre-processing's `ω_S/N` enters ˢv and
+//!   the reconstruction alike and cancels), and against the mission's own truth in {T} and
+//!   {N} ([`validate_leg_with_mission`], and ᵀv from FK alone against the analytic spin);
 //! - robotics validation: IVK rates against central (inside) and one-sided (ends) differences
 //!   of the IK joints, and trapezoid-integrated IVK rates against the IK joints, within the
 //!   truncation bounds of the sample spacing h (`h²/6 · max|q⃛|`, `h/2 · max|q̈|`,
@@ -35,7 +36,9 @@ use mapper::facility::Facility;
 use mapper::leg::{Hemisphere, Leg};
 use mapper::legs::{downsample_indices, initial_guess};
 use mapper::preprocess::{legs, Settings};
-use mapper::validation::{invariance, validate_against_mission, validate_leg, ValidationReport};
+use mapper::validation::{
+    invariance, validate_against_mission, validate_leg, validate_leg_with_mission, ValidationReport,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -217,9 +220,9 @@ fn plan_matches_the_original_mission_in_real_units() {
         );
         // The mission gives no attitude (q_n_c = None): nothing to compare.
         assert_eq!(e.camera_attitude_rad, 0.0);
-        // ᴺv also carries the pre-processing's central-difference ω_S/N (the Sun turns
-        // ~3° in 72 h), a second-order error far below the 1e-9 target.
-        assert!(e.velocity_rel <= 1e-9, "leg {id}: {e:?}");
+        // The pre-processing's ω_S/N (differences of R_S/N) enters ˢv and the reconstruction
+        // alike and cancels from ᴺv.
+        assert!(e.velocity_rel <= 1e-12, "leg {id}: {e:?}");
         worst_v = worst_v.max(e.velocity_rel);
     }
     eprintln!("worst ᴺv vs mission, relative: {worst_v:.2e}");
@@ -261,9 +264,10 @@ const SAFETY: f64 = 3.0;
 /// the pre-processing's), max over the interior samples, rad/s, for `[R_S/C, R_S/T]`.
 ///
 /// The commanded twists inherit it, so the IVK rates carry it through J⁻¹ while the joints
-/// themselves do not: the spin of Itokawa composed with the slow turn of `R_S/N` gives a
-/// constant third-order (Baker–Campbell–Hausdorff) bias of a few 1e-12 rad/s even where the
-/// joints move uniformly (max|q⃛| ≈ 0), e.g. GP12₂ at the optimiser's x₂ ≈ 0.
+/// themselves do not. Since ˢω_T/S is composed from the exact spin rate (issue 10) only the
+/// camera's rate carries a differencing error; for `R_S/T` this estimate now measures the
+/// 2h difference's own Baker–Campbell–Hausdorff bias (a few 1e-12 rad/s) and only loosens the
+/// bound.
 fn twist_truncation(leg: &Leg) -> [f64; 2] {
     let s = &leg.samples;
     let mut out = [0.0_f64; 2];
@@ -548,4 +552,91 @@ fn summary_of_the_worst_errors() {
             c.x
         );
     }
+}
+
+/// Velocities rebuilt from the joint states alone — gp12-kin FK and `J(q) q̇` of both robots,
+/// none of the validation module — against the embedded mission's own truth: its ᴺr, ᴺv
+/// samples and the analytic uniform spin of Itokawa (ᴺω_T/N = spin rate × pole), so
+/// ᵀv = R_T/N (ᴺv − ᴺω_T/N × ᴺr). Target (issue 10): ≤ 1e-12 relative.
+#[test]
+fn plan_velocity_in_t_matches_the_analytic_spin_truth() {
+    use gp12_kin::{fk, jacobian};
+    use nalgebra::{Vector3, Vector6};
+    let (f, _) = setup();
+    let m = mapper::itokawa::mission();
+    let w_n_t = mapper::itokawa::pole_n().into_inner() * mapper::itokawa::spin_rate();
+    let mut worst: f64 = 0.0;
+    for c in cases() {
+        let core = MapperCore::new(f, &c.leg).expect("core");
+        let robots = core.robots();
+        let sc = c.leg.scaling;
+        let (mut dv_max, mut v_max) = (0.0_f64, 0.0_f64);
+        for se in &c.eval.samples {
+            let ms = &m.samples[c.leg.samples[se.index].mission_index];
+            let mut pose = [nalgebra::Isometry3::identity(); 2];
+            let mut tw = [Vector6::zeros(); 2];
+            for r in 0..2 {
+                pose[r] = fk(&robots[r], &se.robots[r].q).expect("fk").t_g_ee;
+                tw[r] = jacobian(&robots[r], &se.robots[r].q).expect("jacobian")
+                    * Vector6::from_column_slice(&se.robots[r].qdot);
+            }
+            let lin = |t: &Vector6<f64>| Vector3::new(t[3], t[4], t[5]);
+            let ang = |t: &Vector6<f64>| Vector3::new(t[0], t[1], t[2]);
+            let dp = pose[0].translation.vector - pose[1].translation.vector;
+            let dv = lin(&tw[0]) - lin(&tw[1]);
+            let r_g_t = pose[1].rotation.to_rotation_matrix();
+            // The relative velocity seen from the (rotating) mock-up, in real units.
+            let v_t = r_g_t.inverse() * (dv - ang(&tw[1]).cross(&dp)) * (sc.delta_t / sc.delta_l);
+            let truth = mapper::itokawa::r_n_t(ms.t).inverse() * (ms.v_n - w_n_t.cross(&ms.r_n));
+            dv_max = dv_max.max((v_t - truth).norm());
+            v_max = v_max.max(truth.norm());
+        }
+        let e = dv_max / v_max;
+        eprintln!(
+            "leg {}: ᵀv vs the analytic spin truth {e:.2e} relative",
+            c.leg.id
+        );
+        worst = worst.max(e);
+    }
+    eprintln!("worst ᵀv vs the analytic spin truth, relative: {worst:.2e}");
+    assert!(worst <= 1e-12, "ᵀv {worst:e}");
+}
+
+/// The validation report against the mission's own truth ([`validate_leg_with_mission`]: its
+/// ᴺr, ᴺv, R_N/T, ᴺŝ and exact spin rate, not the leg) meets 1e-12 everywhere, velocities
+/// included, in {T} and {N}.
+#[test]
+fn validation_against_the_mission_truth_is_exact() {
+    let (f, _) = setup();
+    let m = mapper::itokawa::mission();
+    let mut worst: [f64; 2] = [0.0; 2];
+    for c in cases() {
+        let id = c.leg.id;
+        let rep = validate_leg_with_mission(f, &c.leg, &c.eval, m);
+        assert!(rep.error.is_none(), "leg {id}: {rep:#?}");
+        assert_eq!(rep.samples, c.leg.samples.len(), "leg {id}");
+        assert_eq!(rep.skipped_samples, 0, "leg {id}");
+        for (k, fe) in [&rep.target_frame, &rep.inertial_frame]
+            .into_iter()
+            .enumerate()
+        {
+            assert!(fe.position_rel <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(fe.velocity_rel <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(fe.camera_attitude_rad <= 1e-12, "leg {id}: {fe:#?}");
+            assert!(
+                fe.sun_rad <= 1e-12 && fe.phase_rad <= 1e-12,
+                "leg {id}: {fe:#?}"
+            );
+            worst[k] = worst[k].max(fe.velocity_rel);
+        }
+        let t = rep
+            .inertial_frame
+            .target_attitude_rad
+            .expect("R_N/T measured");
+        assert!(t <= 1e-12, "leg {id}: R_N/T {t:e}");
+    }
+    eprintln!(
+        "worst velocity vs the mission truth, relative: {{T}} {:.2e}, {{N}} {:.2e}",
+        worst[0], worst[1]
+    );
 }
