@@ -12,7 +12,9 @@ With no subcommand, `raffaello-map` runs `map`: with no input files it maps the 
 Itokawa mission in the embedded RAFFAELLO facility and writes raffaello-plan.mcap.
 
 Exit codes: 0 success; 1 infeasible legs, verify violations or failed fk/ik lines;
-2 bad input, bad usage or I/O error (nothing is written).
+2 bad input, bad usage or I/O error (nothing is written, unless the message says what was
+kept); 130/143 on SIGINT/SIGTERM (the temp file of a write in progress is removed).
+Input files are read once, at most 256 MiB each; `--csv -` reads standard input.
 Logging: set RUST_LOG (e.g. RUST_LOG=debug); log lines go to stderr, results to stdout.";
 
 /// Map spacecraft proximity trajectories onto the RAFFAELLO two-robot testbed.
@@ -61,14 +63,14 @@ pub(crate) enum Command {
     ExportMission(ExportMissionArgs),
 }
 
-/// A length scale: accepts `1/2000` or `0.0005`.
+/// A length or time scale: accepts `1/2000` or `0.0005`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Scale(pub(crate) f64);
 
-/// Parse `1/2000`, `0.0005` or `5e-4` into a positive finite number.
-pub(crate) fn parse_scale(s: &str) -> Result<Scale, String> {
+/// The number `1/2000`, `0.0005` or `5e-4` stands for.
+fn scale_value(s: &str) -> Result<f64, String> {
     let s = s.trim();
-    let v = if let Some((num, den)) = s.split_once('/') {
+    Ok(if let Some((num, den)) = s.split_once('/') {
         let n: f64 = num
             .trim()
             .parse()
@@ -84,33 +86,78 @@ pub(crate) fn parse_scale(s: &str) -> Result<Scale, String> {
     } else {
         s.parse()
             .map_err(|_| format!("`{s}` is not a number or a fraction like 1/2000"))?
-    };
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("scale must be positive and finite, got {v}"));
-    }
-    Ok(Scale(v))
+    })
 }
 
-fn parse_positive(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}` is not a number"))?;
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("must be positive and finite, got {v}"));
-    }
-    Ok(v)
+/// Stated ranges of the numeric flags, checked at parse time (clap names the flag in the
+/// message). They keep every run's work, memory and plan times finite; `config` adds the checks
+/// that need the mission (states to verify, plan time in ns).
+pub(crate) mod range {
+    /// `--length-scale`: mock-up size / real size.
+    pub(crate) const LENGTH_SCALE: (f64, f64) = (1e-9, 1.0);
+    /// `--time-scale`: facility seconds per mission second.
+    pub(crate) const TIME_SCALE: (f64, f64) = (1e-6, 1e3);
+    /// `--leg-duration`, s.
+    pub(crate) const LEG_DURATION: (f64, f64) = (1e-3, 1e6);
+    /// `--leg-gap`, s.
+    pub(crate) const LEG_GAP: (f64, f64) = (0.0, 1e6);
+    /// `--controller-rate`, Hz.
+    pub(crate) const CONTROLLER_RATE: (f64, f64) = (1.0, 1e4);
+    /// `ik --tolerance`.
+    pub(crate) const TOLERANCE: (f64, f64) = (1e-15, 1.0);
 }
 
-fn parse_non_negative(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}` is not a number"))?;
-    if !(v.is_finite() && v >= 0.0) {
-        return Err(format!("must be non-negative and finite, got {v}"));
+/// `1e6`, `0.001`, `250`: plain between 1e-3 and 1e4, else in exponent form.
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
-    Ok(v)
+}
+
+/// `v` inside `[lo, hi]`, or the message clap prints after naming the flag.
+fn in_range(v: f64, (lo, hi): (f64, f64), unit: &str) -> Result<f64, String> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "must be in [{}, {}]{unit}, got {}",
+            short(lo),
+            short(hi),
+            short(v)
+        ))
+    }
+}
+
+fn parse_number(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))
+}
+
+fn parse_length_scale(s: &str) -> Result<Scale, String> {
+    in_range(scale_value(s)?, range::LENGTH_SCALE, "").map(Scale)
+}
+
+fn parse_time_scale(s: &str) -> Result<Scale, String> {
+    in_range(scale_value(s)?, range::TIME_SCALE, "").map(Scale)
+}
+
+fn parse_leg_duration(s: &str) -> Result<f64, String> {
+    in_range(parse_number(s)?, range::LEG_DURATION, " s")
+}
+
+fn parse_leg_gap(s: &str) -> Result<f64, String> {
+    in_range(parse_number(s)?, range::LEG_GAP, " s")
+}
+
+fn parse_controller_rate(s: &str) -> Result<f64, String> {
+    in_range(parse_number(s)?, range::CONTROLLER_RATE, " Hz")
+}
+
+fn parse_tolerance(s: &str) -> Result<f64, String> {
+    in_range(parse_number(s)?, range::TOLERANCE, "")
 }
 
 /// Options of `map`.
@@ -125,36 +172,48 @@ pub(crate) struct MapArgs {
     /// Sun position relative to the target: CCSDS OEM 2.0 (KVN). Used with --oem.
     #[arg(long, value_name = "FILE", conflicts_with = "csv", requires = "oem")]
     pub(crate) sun_oem: Option<PathBuf>,
-    /// The whole mission in one CSV file (columns documented in the README).
+    /// The whole mission in one CSV file (columns documented in the README); `-` reads it
+    /// from standard input.
     #[arg(long, value_name = "FILE")]
     pub(crate) csv: Option<PathBuf>,
     /// Facility description (TOML, as printed by `raffaello-map facility`). Default: RAFFAELLO.
     #[arg(long, value_name = "FILE")]
     pub(crate) facility: Option<PathBuf>,
-    /// Length scale delta_L (mock-up size / real size), e.g. 1/2000 or 0.0005.
-    #[arg(long, value_name = "SCALE", value_parser = parse_scale)]
+    /// Length scale delta_L (mock-up size / real size), e.g. 1/2000 or 0.0005; in [1e-9, 1].
+    #[arg(long, value_name = "SCALE", value_parser = parse_length_scale,
+          allow_hyphen_values = true)]
     pub(crate) length_scale: Option<Scale>,
-    /// Time scale delta_T (facility seconds per mission second), e.g. 1/60.
-    #[arg(long, value_name = "SCALE", value_parser = parse_scale, conflicts_with = "leg_duration")]
+    /// Time scale delta_T (facility seconds per mission second), e.g. 1/60; in [1e-6, 1e3].
+    #[arg(long, value_name = "SCALE", value_parser = parse_time_scale,
+          conflicts_with = "leg_duration", allow_hyphen_values = true)]
     pub(crate) time_scale: Option<Scale>,
-    /// Instead of --time-scale: the facility duration of the longest leg, seconds.
-    #[arg(long, value_name = "SECONDS", value_parser = parse_positive)]
+    /// Instead of --time-scale: the facility duration of the longest leg, seconds; in
+    /// [1e-3, 1e6].
+    #[arg(long, value_name = "SECONDS", value_parser = parse_leg_duration,
+          allow_negative_numbers = true)]
     pub(crate) leg_duration: Option<f64>,
-    /// Worker threads for the leg optimisation (default: all cores). The plan is the same for
-    /// any value.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    /// Worker threads for the leg optimisation (default: all cores; more than the cores are
+    /// clamped to the cores, with a warning). The plan is the same for any value.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..),
+          allow_negative_numbers = true)]
     pub(crate) threads: Option<u16>,
-    /// Output plan file (MCAP). Written atomically: a temp file in the same directory, renamed.
+    /// Output plan file (MCAP). Written atomically: a temp file next to it, renamed over it (a
+    /// symlink is followed and its target replaced; a device such as /dev/null is written in
+    /// place). Must not be one of the input files.
     #[arg(long, short, value_name = "FILE", default_value = DEFAULT_PLAN)]
     pub(crate) out: PathBuf,
     /// Also write the report figures (SVG + index.html) into DIR.
     #[arg(long, value_name = "DIR")]
     pub(crate) report: Option<PathBuf>,
-    /// Pause between consecutive legs in facility time, seconds (for repositioning).
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_non_negative)]
+    /// Pause between consecutive legs in facility time, seconds (for repositioning); in
+    /// [0, 1e6].
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_leg_gap,
+          allow_negative_numbers = true)]
     pub(crate) leg_gap: f64,
-    /// Controller rate of the pre-write verification, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_positive)]
+    /// Controller rate of the pre-write verification, Hz; in [1, 1e4]. A run whose
+    /// verification would check more than 2e8 states is refused.
+    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_controller_rate,
+          allow_negative_numbers = true)]
     pub(crate) controller_rate: f64,
     /// Record wall-clock solve times in the plan (makes the file differ between runs).
     #[arg(long)]
@@ -181,8 +240,9 @@ pub(crate) struct VerifyArgs {
     #[arg(long, value_name = "FILE")]
     pub(crate) facility: Option<PathBuf>,
     /// Controller rate at which the motion between samples is interpolated (cubic Hermite on
-    /// q, qdot), Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_positive)]
+    /// q, qdot), Hz; in [1, 1e4].
+    #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_controller_rate,
+          allow_negative_numbers = true)]
     pub(crate) controller_rate: f64,
     /// Print the violations as JSON lines.
     #[arg(long)]
@@ -224,14 +284,14 @@ pub(crate) struct ReportArgs {
     /// over (x1, x3) is drawn, at x2 fixed to its optimum, on the samples the solver used.
     /// Default: the first leg of the plan, i.e. the first converged leg piece. A leg that is
     /// not in the plan is an error (exit 2, nothing written).
-    #[arg(long, value_name = "ID")]
+    #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     pub(crate) landscape_leg: Option<usize>,
     /// Landscape grid: N1xN3 nodes over the facility's x1 bounds (periodic, [0, 2pi) by
     /// default) and x3 bounds (ends included), or one N for both; N1 in 4..=240, N3 in
     /// 3..=160. A zoom around the optimum uses a grid of the same size. Nodes are evaluated in
     /// parallel; the result does not depend on the thread count.
     #[arg(long, value_name = "N1xN3", default_value = crate::commands::report::DEFAULT_GRID,
-          value_parser = crate::commands::report::parse_grid)]
+          value_parser = crate::commands::report::parse_grid, allow_negative_numbers = true)]
     pub(crate) grid: crate::commands::report::Grid,
     /// Facility to use instead of the one recorded in the plan.
     #[arg(long, value_name = "FILE")]
@@ -279,8 +339,9 @@ pub(crate) struct IkArgs {
     /// Use each answer as the `previous` of the next line (trajectory mode).
     #[arg(long)]
     pub(crate) track: bool,
-    /// Tolerance on ‖RᵀR − I‖ (Frobenius) and on the bottom row of T.
-    #[arg(long, default_value_t = 1e-6, value_parser = parse_positive)]
+    /// Tolerance on ‖RᵀR − I‖ (Frobenius) and on the bottom row of T; in [1e-15, 1].
+    #[arg(long, default_value_t = 1e-6, value_parser = parse_tolerance,
+          allow_negative_numbers = true)]
     pub(crate) tolerance: f64,
 }
 
@@ -307,12 +368,12 @@ mod tests {
 
     #[test]
     fn scales_parse_as_fraction_or_decimal() {
-        assert_eq!(parse_scale("1/2000").unwrap().0, 0.0005);
-        assert_eq!(parse_scale("0.0005").unwrap().0, 0.0005);
-        assert!(parse_scale("0").is_err());
-        assert!(parse_scale("1/0").is_err());
-        assert!(parse_scale("-1").is_err());
-        assert!(parse_scale("abc").is_err());
+        assert_eq!(parse_time_scale("1/2000").unwrap().0, 0.0005);
+        assert_eq!(parse_time_scale("0.0005").unwrap().0, 0.0005);
+        assert!(parse_time_scale("0").is_err());
+        assert!(parse_time_scale("1/0").is_err());
+        assert!(parse_time_scale("-1").is_err());
+        assert!(parse_time_scale("abc").is_err());
         let a = Args::try_parse_from(["raffaello-map", "map", "--length-scale", "1/1000"]).unwrap();
         match a.command {
             Some(Command::Map(m)) => assert_eq!(m.length_scale, Some(Scale(0.001))),
@@ -371,5 +432,48 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(Args::try_parse_from(["raffaello-map", "--threads", "0"]).is_err());
+    }
+
+    #[test]
+    fn numeric_flags_are_range_checked_and_may_be_negative() {
+        let err = |args: &[&str]| {
+            let mut v = vec!["raffaello-map"];
+            v.extend_from_slice(args);
+            Args::try_parse_from(v).unwrap_err().to_string()
+        };
+        for (args, needle) in [
+            (
+                &["--controller-rate", "1e9"][..],
+                "must be in [1, 1e4] Hz, got 1e9",
+            ),
+            (&["--controller-rate", "0.5"][..], "got 0.5"),
+            (&["--leg-gap", "-1"][..], "must be in [0, 1e6] s, got -1"),
+            (&["--leg-gap", "1e10"][..], "got 1e10"),
+            (&["--leg-duration", "1e7"][..], "must be in [0.001, 1e6] s"),
+            (&["--time-scale", "1e6"][..], "must be in [1e-6, 1000]"),
+            (&["--time-scale", "-1/60"][..], "must be in [1e-6, 1000]"),
+            (&["--length-scale", "2"][..], "must be in [1e-9, 1]"),
+            (&["--threads", "-3"][..], "1..=65535"),
+        ] {
+            let e = err(args);
+            assert!(e.contains(args[0]), "{args:?}: {e}");
+            assert!(e.contains(needle), "{args:?}: {e}");
+        }
+        let a = Args::try_parse_from([
+            "raffaello-map",
+            "--leg-gap",
+            "0",
+            "--controller-rate",
+            "1e4",
+        ])
+        .unwrap();
+        assert_eq!((a.map.leg_gap, a.map.controller_rate), (0.0, 1e4));
+        let e = err(&["verify", "p.mcap", "--controller-rate", "-5"]);
+        assert!(
+            e.contains("--controller-rate") && e.contains("got -5"),
+            "{e}"
+        );
+        let e = err(&["ik", "--tolerance", "-1"]);
+        assert!(e.contains("--tolerance") && e.contains("got -1"), "{e}");
     }
 }
