@@ -3,7 +3,8 @@
 //! after this module looks at raw strings or paths of inputs.
 
 use crate::cli::MapArgs;
-use anyhow::Context;
+use crate::files::{self, Inputs};
+use anyhow::{bail, Context};
 use mapper::facility::Facility;
 use mapper::legs::SolveSettings;
 use mapper::mission::Mission;
@@ -24,12 +25,30 @@ pub(crate) struct MapConfig {
     pub(crate) solve: SolveSettings,
     /// Input files and their hashes, for the plan's metadata.
     pub(crate) inputs: Vec<InputRecord>,
+    /// The input files read, which no output may replace.
+    pub(crate) files: Inputs,
 }
 
-fn read_input(role: &str, path: &Path, inputs: &mut Vec<InputRecord>) -> anyhow::Result<()> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    inputs.push(InputRecord::new(role, &path.display().to_string(), &bytes));
-    Ok(())
+/// Most states `map` verifies (samples plus controller-rate instants between them); a run
+/// that would check more is refused before solving. The default run checks about 1.1e6.
+pub(crate) const MAX_VERIFY_STATES: f64 = 2e8;
+
+/// Latest plan time, s: message stamps are u64 nanoseconds.
+const MAX_PLAN_TIME_S: f64 = u64::MAX as f64 * 1e-9;
+
+/// Read the input `path` once (size-limited), record its hash under `role` and its identity;
+/// the bytes returned are the ones hashed.
+pub(crate) fn read_input(
+    role: &str,
+    flag: &str,
+    path: &Path,
+    inputs: &mut Vec<InputRecord>,
+    files: &mut Inputs,
+) -> anyhow::Result<files::Input> {
+    let input = files::read_input(path, flag)?;
+    inputs.push(InputRecord::new(role, &input.name, &input.bytes));
+    files.0.push(input.id.clone());
+    Ok(input)
 }
 
 /// Load the facility named by `path`, or the embedded RAFFAELLO facility.
@@ -37,10 +56,19 @@ pub(crate) fn load_facility(
     path: Option<&Path>,
     inputs: &mut Vec<InputRecord>,
 ) -> anyhow::Result<Facility> {
+    load_facility_into(path, inputs, &mut Inputs::default())
+}
+
+/// [`load_facility`], also recording the file among the run's `files`.
+pub(crate) fn load_facility_into(
+    path: Option<&Path>,
+    inputs: &mut Vec<InputRecord>,
+    files: &mut Inputs,
+) -> anyhow::Result<Facility> {
     match path {
         Some(p) => {
-            read_input("facility", p, inputs)?;
-            Ok(Facility::load(p)?)
+            let input = read_input("facility", "--facility", p, inputs, files)?;
+            Ok(Facility::from_toml_str(input.text()?, &input.name)?)
         }
         None => {
             let f = Facility::raffaello();
@@ -59,14 +87,15 @@ impl MapConfig {
     /// invalid scales.
     pub(crate) fn from_args(args: &MapArgs) -> anyhow::Result<Self> {
         let mut inputs = Vec::new();
+        let mut files = Inputs::default();
         let mission = if let Some(csv) = &args.csv {
-            read_input("csv", csv, &mut inputs)?;
-            Mission::from_csv(csv)?
+            let c = read_input("csv", "--csv", csv, &mut inputs, &mut files)?;
+            Mission::from_csv_str(c.text()?, &c.name)?
         } else if let (Some(oem), Some(aem), Some(sun)) = (&args.oem, &args.aem, &args.sun_oem) {
-            read_input("oem", oem, &mut inputs)?;
-            read_input("aem", aem, &mut inputs)?;
-            read_input("sun_oem", sun, &mut inputs)?;
-            Mission::from_ccsds(oem, aem, sun)?
+            let o = read_input("oem", "--oem", oem, &mut inputs, &mut files)?;
+            let a = read_input("aem", "--aem", aem, &mut inputs, &mut files)?;
+            let s = read_input("sun_oem", "--sun-oem", sun, &mut inputs, &mut files)?;
+            Mission::from_ccsds_str(o.text()?, &o.name, a.text()?, &a.name, s.text()?, &s.name)?
         } else {
             let m = mapper::itokawa::mission().clone();
             let text = mapper::export::csv(&m);
@@ -77,7 +106,7 @@ impl MapConfig {
             ));
             m
         };
-        let mut facility = load_facility(args.facility.as_deref(), &mut inputs)?;
+        let mut facility = load_facility_into(args.facility.as_deref(), &mut inputs, &mut files)?;
         let length_scale = match args.length_scale {
             Some(s) => {
                 if (s.0 - facility.mockup.delta_l).abs() > 1e-12 * s.0 {
@@ -108,7 +137,7 @@ impl MapConfig {
         };
         pre.validate()?;
         let solve = SolveSettings {
-            threads: args.threads.map(usize::from),
+            threads: args.threads.map(|n| clamp_threads(usize::from(n))),
             ..SolveSettings::default()
         };
         solve.validate()?;
@@ -118,6 +147,66 @@ impl MapConfig {
             pre,
             solve,
             inputs,
+            files,
         })
+    }
+
+    /// Refuse, before any solving, a run whose verification would check more than
+    /// [`MAX_VERIFY_STATES`] states at `rate` Hz, or whose plan would end later than u64
+    /// nanoseconds can stamp with `leg_gap` s between legs. Both follow from the legs of the
+    /// pre-processing (the slicer only splits them), so the bound holds for the plan.
+    ///
+    /// # Errors
+    ///
+    /// The size, naming the flags that set it; pre-processing errors.
+    pub(crate) fn check_plan_size(
+        &self,
+        args: &MapArgs,
+        leg_gap: f64,
+        rate: f64,
+    ) -> anyhow::Result<()> {
+        let legs = mapper::preprocess::legs(&self.mission, &self.pre)?;
+        let leg_time: f64 = legs
+            .iter()
+            .map(|l| l.samples.last().map_or(0.0, |s| s.t))
+            .sum();
+        let samples: usize = legs.iter().map(|l| l.samples.len()).sum();
+        let states = leg_time * rate + samples as f64;
+        let scale_flag = if args.leg_duration.is_some() {
+            "--leg-duration"
+        } else if args.time_scale.is_some() {
+            "--time-scale"
+        } else {
+            "--time-scale (default 1/60)"
+        };
+        if states > MAX_VERIFY_STATES {
+            bail!(
+                "the plan's {} leg(s) would last {leg_time:.3e} s: verifying them at \
+                 --controller-rate {rate} Hz would check {states:.2e} states, more than the \
+                 limit of {MAX_VERIFY_STATES:.0e}; lower {scale_flag} or --controller-rate",
+                legs.len()
+            );
+        }
+        let end = leg_time + legs.len().saturating_sub(1) as f64 * leg_gap;
+        if end >= MAX_PLAN_TIME_S {
+            bail!(
+                "the plan would end at {end:.3e} s ({} leg(s), --leg-gap {leg_gap} s), beyond the \
+                 {MAX_PLAN_TIME_S:.3e} s that u64 nanosecond stamps reach; lower --leg-gap or \
+                 {scale_flag}",
+                legs.len()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// `--threads N` beyond the cores gives no speed, only threads: clamp it, with a warning.
+fn clamp_threads(n: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    if n > cores {
+        tracing::warn!("--threads {n} is more than the {cores} cores: using {cores}");
+        cores
+    } else {
+        n
     }
 }

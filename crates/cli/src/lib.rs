@@ -5,12 +5,14 @@
 //! `tracing` logs (filter with `RUST_LOG`) go to stderr.
 //!
 //! Exit codes: 0 success; 1 infeasible legs, verification violations, or failed fk/ik lines;
-//! 2 bad input, bad usage (clap) or an I/O error — in which case nothing was written.
+//! 2 bad input, bad usage (clap) or an I/O error — in which case nothing was written, unless
+//! the message says what was kept. 130/143/129 on SIGINT/SIGTERM/SIGHUP (temp files removed).
 #![deny(missing_docs)]
 
 mod cli;
 mod commands;
 mod config;
+mod files;
 
 use clap::Parser;
 use std::io::{self, IsTerminal};
@@ -71,6 +73,7 @@ pub(crate) use outln;
 
 /// Entry point of the binary: parses arguments, runs, and turns the outcome into an exit code.
 pub fn main() -> ExitCode {
+    files::install_signal_cleanup();
     let args = cli::Args::parse();
     init_logging();
     match run(args) {

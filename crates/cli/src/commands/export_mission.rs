@@ -4,7 +4,6 @@
 
 use crate::cli::ExportMissionArgs;
 use crate::Outcome;
-use anyhow::Context;
 
 /// File names written, in order: spacecraft OEM, target AEM, Sun OEM, CSV.
 pub(crate) const FILES: [&str; 4] = [
@@ -17,8 +16,7 @@ pub(crate) const FILES: [&str; 4] = [
 /// Run the command.
 pub(crate) fn run(args: &ExportMissionArgs) -> anyhow::Result<Outcome> {
     let m = mapper::itokawa::mission();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    crate::files::prepare_dir(&args.out, "--out")?;
     let texts = [
         mapper::export::oem(m),
         mapper::export::aem(m),
@@ -27,7 +25,7 @@ pub(crate) fn run(args: &ExportMissionArgs) -> anyhow::Result<Outcome> {
     ];
     for (name, text) in FILES.iter().zip(texts) {
         let p = args.out.join(name);
-        mapper::plan::write_atomically(&p, text.as_bytes())?;
+        crate::files::write(&p, text.as_bytes(), &crate::files::Inputs::default())?;
         crate::outln!("{}", p.display())?;
     }
     Ok(Outcome::Success)

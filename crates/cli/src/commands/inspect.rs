@@ -8,7 +8,8 @@ use mapper::plan;
 
 /// Run the command.
 pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
-    let p = plan::read_file(&args.plan)
+    let input = crate::files::read_input(&args.plan, "PLAN.mcap")?;
+    let p = plan::read(&input.bytes)
         .with_context(|| format!("cannot inspect {}", args.plan.display()))?;
     if args.json {
         let legs: Vec<_> = p

@@ -327,6 +327,18 @@ pub(crate) fn verify_bytes(
 pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     let started = Instant::now();
     let config = MapConfig::from_args(args)?;
+    // Everything that could fail at the end is checked before solving: the outputs are no
+    // input, the report directory is writable, the work to verify is bounded.
+    config.files.check_output(&args.out, "--out")?;
+    if args.keep_rejected {
+        config
+            .files
+            .check_output(&rejected_path(&args.out), "--out (with --keep-rejected)")?;
+    }
+    if let Some(dir) = &args.report {
+        crate::files::prepare_dir(dir, "--report")?;
+    }
+    config.check_plan_size(args, args.leg_gap, args.controller_rate)?;
     let show = !args.quiet && std::io::stderr().is_terminal();
     let run = solve(config, args.record_timings, args.leg_gap, show)?;
     tracing::info!("solved in {:.2} s", started.elapsed().as_secs_f64());
@@ -353,18 +365,27 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     // verify. Skipped (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
     let verified = report.violations.is_empty() && !run.input.legs.is_empty();
     let ok = verified && bad_legs.is_empty();
+    let files = &run.config.files;
     let written = if verified {
-        plan::write_atomically(&args.out, &bytes)?;
+        crate::files::write(&args.out, &bytes, files)?;
         Some(args.out.clone())
     } else if args.keep_rejected {
         let p = rejected_path(&args.out);
-        plan::write_atomically(&p, &bytes)?;
+        crate::files::write(&p, &bytes, files)?;
         Some(p)
     } else {
         None
     };
     if let Some(dir) = &args.report {
-        crate::commands::report::write_report(dir, &bytes, &run.config.facility)?;
+        crate::commands::report::write_report(dir, &bytes, &run.config.facility, files).map_err(
+            |e| {
+                let kept = match &written {
+                    Some(p) => format!("the plan {} is written and kept", p.display()),
+                    None => "no plan was written".into(),
+                };
+                e.context(format!("report into {} failed ({kept})", dir.display()))
+            },
+        )?;
     }
     let samples: usize = run.input.legs.iter().map(|l| l.samples.len()).sum();
     let total = format!(

@@ -6,7 +6,8 @@
 //! libraries needed).
 
 use crate::cli::ReportArgs;
-use crate::config::load_facility;
+use crate::config::load_facility_into;
+use crate::files::Inputs;
 use crate::Outcome;
 use anyhow::Context;
 use gp12_kin::{fk, ik, jacobian, manipulability, IkRequest};
@@ -508,9 +509,10 @@ pub(crate) fn write_plan_report(
     p: &Plan,
     f: &Facility,
     req: &LandscapeRequest,
+    inputs: &Inputs,
 ) -> anyhow::Result<Vec<String>> {
     let land = landscape_figure(p, f, req)?;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::files::prepare_dir(dir, "report directory")?;
     let d = derive(p, f);
     let mut figures = vec![
         (
@@ -589,7 +591,7 @@ pub(crate) fn write_plan_report(
     html.push_str("</table>\n");
     let mut names = Vec::new();
     for (name, title, svg) in figures {
-        mapper::plan::write_atomically(&dir.join(name), svg.as_bytes())?;
+        crate::files::write(&dir.join(name), svg.as_bytes(), inputs)?;
         let _ = writeln!(
             html,
             "<h2>{}</h2><p><a href=\"{name}\"><img src=\"{name}\" alt=\"{}\"></a></p>",
@@ -606,33 +608,44 @@ pub(crate) fn write_plan_report(
     }
     if let Some(svg) = zoom_svg {
         // Shown in index.html with the landscape above.
-        mapper::plan::write_atomically(&dir.join("landscape_zoom.svg"), svg.as_bytes())?;
+        crate::files::write(&dir.join("landscape_zoom.svg"), svg.as_bytes(), inputs)?;
         names.push("landscape_zoom.svg".into());
     }
     for (name, text) in data_files {
-        mapper::plan::write_atomically(&dir.join(name), text.as_bytes())?;
+        crate::files::write(&dir.join(name), text.as_bytes(), inputs)?;
         names.push(name.to_string());
     }
     html.push_str("</body></html>\n");
-    mapper::plan::write_atomically(&dir.join("index.html"), html.as_bytes())?;
+    crate::files::write(&dir.join("index.html"), html.as_bytes(), inputs)?;
     names.push("index.html".into());
     Ok(names)
 }
 
 /// Report for an in-memory map run (`map --report DIR`): the landscape of the first leg on
-/// the default grid; the mission inputs are re-read from the paths `map` was given.
-pub(crate) fn write_report(dir: &Path, bytes: &[u8], f: &Facility) -> anyhow::Result<Vec<String>> {
+/// the default grid; the mission inputs are re-read from the paths `map` was given. No
+/// file written replaces one of `inputs`.
+pub(crate) fn write_report(
+    dir: &Path,
+    bytes: &[u8],
+    f: &Facility,
+    inputs: &Inputs,
+) -> anyhow::Result<Vec<String>> {
     let p = plan::read(bytes)?;
-    write_plan_report(dir, &p, f, &LandscapeRequest::default())
+    write_plan_report(dir, &p, f, &LandscapeRequest::default(), inputs)
 }
 
 /// Run the command.
 pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
+    crate::files::check_dir(&args.out, "--out")?;
+    let mut inputs = Inputs::default();
     let (p, f) = match &args.plan {
         Some(path) => {
-            let p = plan::read_file(path)?;
+            let input = crate::files::read_input(path, "--plan")?;
+            inputs.0.push(input.id.clone());
+            let p =
+                plan::read(&input.bytes).with_context(|| format!("cannot read {}", input.name))?;
             let f = match &args.facility {
-                Some(fp) => load_facility(Some(fp), &mut Vec::new())?,
+                Some(fp) => load_facility_into(Some(fp), &mut Vec::new(), &mut inputs)?,
                 None => Facility::from_toml_str(
                     &p.facility_toml,
                     &format!("{} (facility metadata)", path.display()),
@@ -659,7 +672,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             .and_then(Path::parent)
             .map(Path::to_path_buf),
     };
-    let names = write_plan_report(&args.out, &p, &f, &req)?;
+    let names = write_plan_report(&args.out, &p, &f, &req, &inputs)?;
     if !args.quiet {
         for n in names {
             crate::outln!("{}", args.out.join(n).display())?;

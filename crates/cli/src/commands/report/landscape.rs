@@ -315,7 +315,7 @@ fn read_recorded(
         }
     }
     for path in &tried {
-        let Ok(bytes) = std::fs::read(path) else {
+        let Ok(bytes) = crate::files::read_input(path, role).map(|i| i.bytes) else {
             continue;
         };
         let got = plan::sha256_hex(&bytes);
