@@ -2,6 +2,8 @@
 //!
 //! One test binary (ripgrep's layout): each module covers one capability.
 
+/// Guards: no input, link or device replaced; signals; size limits; flag ranges; bounded work.
+mod cli_guards;
 /// fk / ik JSON lines.
 mod cli_kin;
 /// map, verify, inspect, facility, export-mission, report; exit codes.

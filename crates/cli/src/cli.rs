@@ -91,7 +91,9 @@ fn scale_value(s: &str) -> Result<f64, String> {
 
 /// Stated ranges of the numeric flags, checked at parse time (clap names the flag in the
 /// message). They keep every run's work, memory and plan times finite; `config` adds the checks
-/// that need the mission (states to verify, plan time in ns).
+/// that need the mission (states to verify, plan time in ns). The numeric flags accept values
+/// that start with `-`, so that a negative number meets the range check instead of being taken
+/// for an unknown option.
 pub(crate) mod range {
     /// `--length-scale`: mock-up size / real size.
     pub(crate) const LENGTH_SCALE: (f64, f64) = (1e-9, 1.0);
@@ -156,6 +158,12 @@ fn parse_controller_rate(s: &str) -> Result<f64, String> {
     in_range(parse_number(s)?, range::CONTROLLER_RATE, " Hz")
 }
 
+fn parse_leg_id(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse()
+        .map_err(|_| format!("must be a leg id (0, 1, 2, ...), got `{s}`"))
+}
+
 fn parse_tolerance(s: &str) -> Result<f64, String> {
     in_range(parse_number(s)?, range::TOLERANCE, "")
 }
@@ -190,12 +198,12 @@ pub(crate) struct MapArgs {
     /// Instead of --time-scale: the facility duration of the longest leg, seconds; in
     /// [1e-3, 1e6].
     #[arg(long, value_name = "SECONDS", value_parser = parse_leg_duration,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) leg_duration: Option<f64>,
     /// Worker threads for the leg optimisation (default: all cores; more than the cores are
     /// clamped to the cores, with a warning). The plan is the same for any value.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..),
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) threads: Option<u16>,
     /// Output plan file (MCAP). Written atomically: a temp file next to it, renamed over it (a
     /// symlink is followed and its target replaced; a device such as /dev/null is written in
@@ -208,12 +216,12 @@ pub(crate) struct MapArgs {
     /// Pause between consecutive legs in facility time, seconds (for repositioning); in
     /// [0, 1e6].
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_leg_gap,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) leg_gap: f64,
     /// Controller rate of the pre-write verification, Hz; in [1, 1e4]. A run whose
     /// verification would check more than 2e8 states is refused.
     #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_controller_rate,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) controller_rate: f64,
     /// Record wall-clock solve times in the plan (makes the file differ between runs).
     #[arg(long)]
@@ -242,7 +250,7 @@ pub(crate) struct VerifyArgs {
     /// Controller rate at which the motion between samples is interpolated (cubic Hermite on
     /// q, qdot), Hz; in [1, 1e4].
     #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_controller_rate,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) controller_rate: f64,
     /// Print the violations as JSON lines.
     #[arg(long)]
@@ -284,14 +292,14 @@ pub(crate) struct ReportArgs {
     /// over (x1, x3) is drawn, at x2 fixed to its optimum, on the samples the solver used.
     /// Default: the first leg of the plan, i.e. the first converged leg piece. A leg that is
     /// not in the plan is an error (exit 2, nothing written).
-    #[arg(long, value_name = "ID", allow_negative_numbers = true)]
+    #[arg(long, value_name = "ID", value_parser = parse_leg_id, allow_hyphen_values = true)]
     pub(crate) landscape_leg: Option<usize>,
     /// Landscape grid: N1xN3 nodes over the facility's x1 bounds (periodic, [0, 2pi) by
     /// default) and x3 bounds (ends included), or one N for both; N1 in 4..=240, N3 in
     /// 3..=160. A zoom around the optimum uses a grid of the same size. Nodes are evaluated in
     /// parallel; the result does not depend on the thread count.
     #[arg(long, value_name = "N1xN3", default_value = crate::commands::report::DEFAULT_GRID,
-          value_parser = crate::commands::report::parse_grid, allow_negative_numbers = true)]
+          value_parser = crate::commands::report::parse_grid, allow_hyphen_values = true)]
     pub(crate) grid: crate::commands::report::Grid,
     /// Facility to use instead of the one recorded in the plan.
     #[arg(long, value_name = "FILE")]
@@ -341,7 +349,7 @@ pub(crate) struct IkArgs {
     pub(crate) track: bool,
     /// Tolerance on ‖RᵀR − I‖ (Frobenius) and on the bottom row of T; in [1e-15, 1].
     #[arg(long, default_value_t = 1e-6, value_parser = parse_tolerance,
-          allow_negative_numbers = true)]
+          allow_hyphen_values = true)]
     pub(crate) tolerance: f64,
 }
 
@@ -454,6 +462,7 @@ mod tests {
             (&["--time-scale", "-1/60"][..], "must be in [1e-6, 1000]"),
             (&["--length-scale", "2"][..], "must be in [1e-9, 1]"),
             (&["--threads", "-3"][..], "1..=65535"),
+            (&["--controller-rate", "-2.5e2"][..], "got -250"),
         ] {
             let e = err(args);
             assert!(e.contains(args[0]), "{args:?}: {e}");
@@ -473,7 +482,7 @@ mod tests {
             e.contains("--controller-rate") && e.contains("got -5"),
             "{e}"
         );
-        let e = err(&["ik", "--tolerance", "-1"]);
-        assert!(e.contains("--tolerance") && e.contains("got -1"), "{e}");
+        let e = err(&["ik", "--tolerance", "-1e-6"]);
+        assert!(e.contains("--tolerance") && e.contains("got -1e-6"), "{e}");
     }
 }
