@@ -409,20 +409,17 @@ fn report_dir_problems_are_found_before_the_plan_is_written() {
     refused(&r, &["--out afile", "not a directory"]);
     assert_eq!(std::fs::read_to_string(d.join("afile")).unwrap(), "mine");
     // A failure that only shows while the report is written (a directory where index.html
-    // goes) comes after the plan: the message says the plan is kept.
+    // goes, the last file) comes after the plan: the message says the plan is kept. The
+    // mission comes from standard input: the landscape, written before index.html, is drawn
+    // from the mission in memory, as there is no file to re-read.
     std::fs::create_dir_all(d.join("rep/index.html")).unwrap();
+    let text = std::fs::read_to_string(d.join("short.csv")).unwrap();
     let r = run_in(
         d,
         &[
-            "--csv",
-            "short.csv",
-            "--quiet",
-            "--report",
-            "rep",
-            "--out",
-            "p.mcap",
+            "--csv", "-", "--quiet", "--report", "rep", "--out", "p.mcap",
         ],
-        "",
+        &text,
     );
     refused(
         &r,
@@ -437,6 +434,11 @@ fn report_dir_problems_are_found_before_the_plan_is_written() {
             .legs
             .len(),
         1
+    );
+    assert!(
+        d.join("rep/landscape.svg").is_file(),
+        "{:?}",
+        names(&d.join("rep"))
     );
     no_temp_files(d);
     no_temp_files(&d.join("rep"));

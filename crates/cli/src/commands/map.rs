@@ -377,15 +377,20 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         None
     };
     if let Some(dir) = &args.report {
-        crate::commands::report::write_report(dir, &bytes, &run.config.facility, files).map_err(
-            |e| {
-                let kept = match &written {
-                    Some(p) => format!("the plan {} is written and kept", p.display()),
-                    None => "no plan was written".into(),
-                };
-                e.context(format!("report into {} failed ({kept})", dir.display()))
-            },
-        )?;
+        crate::commands::report::write_report(
+            dir,
+            &bytes,
+            &run.config.facility,
+            &run.config.mission,
+            files,
+        )
+        .map_err(|e| {
+            let kept = match &written {
+                Some(p) => format!("the plan {} is written and kept", p.display()),
+                None => "no plan was written".into(),
+            };
+            e.context(format!("report into {} failed ({kept})", dir.display()))
+        })?;
     }
     let samples: usize = run.input.legs.iter().map(|l| l.samples.len()).sum();
     let total = format!(

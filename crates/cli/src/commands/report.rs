@@ -12,6 +12,7 @@ use crate::Outcome;
 use anyhow::Context;
 use gp12_kin::{fk, ik, jacobian, manipulability, IkRequest};
 use mapper::facility::Facility;
+use mapper::mission::Mission;
 use mapper::plan::{self, Plan};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -622,23 +623,28 @@ pub(crate) fn write_plan_report(
 }
 
 /// Report for an in-memory map run (`map --report DIR`): the landscape of the first leg on
-/// the default grid; the mission inputs are re-read from the paths `map` was given. No
-/// file written replaces one of `inputs`.
+/// the default grid, from the `mission` the run mapped. No file written replaces one of
+/// `inputs`.
 pub(crate) fn write_report(
     dir: &Path,
     bytes: &[u8],
     f: &Facility,
+    mission: &Mission,
     inputs: &Inputs,
 ) -> anyhow::Result<Vec<String>> {
     let p = plan::read(bytes)?;
-    write_plan_report(dir, &p, f, &LandscapeRequest::default(), inputs)
+    let req = LandscapeRequest {
+        mission: Some(mission.clone()),
+        ..LandscapeRequest::default()
+    };
+    write_plan_report(dir, &p, f, &req, inputs)
 }
 
 /// Run the command.
 pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
     crate::files::check_dir(&args.out, "--out")?;
     let mut inputs = Inputs::default();
-    let (p, f) = match &args.plan {
+    let (p, f, mission) = match &args.plan {
         Some(path) => {
             let input = crate::files::read_input(path, "--plan")?;
             inputs.0.push(input.id.clone());
@@ -651,7 +657,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
                     &format!("{} (facility metadata)", path.display()),
                 )?,
             };
-            (p, f)
+            (p, f, None)
         }
         None => {
             let cfg = crate::config::MapConfig::from_args(&crate::cli::MapArgs {
@@ -660,7 +666,11 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             })?;
             let run = crate::commands::map::solve(cfg, false, 10.0, false)?;
             let (bytes, _) = plan::encode(&run.input)?;
-            (plan::read(&bytes)?, run.config.facility)
+            (
+                plan::read(&bytes)?,
+                run.config.facility,
+                Some(run.config.mission),
+            )
         }
     };
     let req = LandscapeRequest {
@@ -671,6 +681,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             .as_deref()
             .and_then(Path::parent)
             .map(Path::to_path_buf),
+        mission,
     };
     let names = write_plan_report(&args.out, &p, &f, &req, &inputs)?;
     if !args.quiet {

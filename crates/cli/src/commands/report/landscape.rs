@@ -94,6 +94,9 @@ pub(crate) struct Request {
     pub(crate) grid: Grid,
     /// Directory against which relative mission paths recorded in the plan are also tried.
     pub(crate) plan_dir: Option<PathBuf>,
+    /// The mission the plan was made from, when the caller holds it (`map --report`, also for
+    /// `--csv -`); otherwise it is re-read from the inputs the plan records.
+    pub(crate) mission: Option<Mission>,
 }
 
 impl Default for Request {
@@ -102,6 +105,7 @@ impl Default for Request {
             leg: None,
             grid: parse_grid(DEFAULT_GRID).unwrap_or(Grid { n1: 72, n3: 41 }),
             plan_dir: None,
+            mission: None,
         }
     }
 }
@@ -622,7 +626,14 @@ pub(crate) fn compute(
     req: &Request,
 ) -> anyhow::Result<Landscape> {
     let ctx = || format!("landscape of leg {} (piece {})", rec.id, rec.label);
-    let mission = mission_of(p, req.plan_dir.as_deref()).with_context(ctx)?;
+    let read;
+    let mission = match &req.mission {
+        Some(m) => m,
+        None => {
+            read = mission_of(p, req.plan_dir.as_deref()).with_context(ctx)?;
+            &read
+        }
+    };
     let pre = pre_settings(p).with_context(ctx)?;
     let settings = solve_settings(p).with_context(ctx)?;
     let legs = preprocess::legs(&mission, &pre).with_context(ctx)?;
