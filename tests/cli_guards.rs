@@ -389,7 +389,12 @@ fn runs_verifying_more_than_the_state_bound_are_refused_up_front() {
         ],
         "",
     );
-    assert_ne!(r.code, 2, "{}", r.stderr);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    // `verify` of that plan at 1e4 Hz: 1e5 s x 1e4 Hz = 1.00e9 states, refused; at 250 Hz fine.
+    let r = run_in(d, &["verify", "p.mcap", "--controller-rate", "1e4"], "");
+    refused(&r, &["p.mcap", "1.00e9 states", "--controller-rate"]);
+    let r = run_in(d, &["verify", "p.mcap", "--quiet"], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(!d.join("raffaello-plan.mcap").exists());
 }
 

@@ -200,6 +200,38 @@ impl MapConfig {
     }
 }
 
+/// Refuse to verify `plan` (read from `name`) at `rate` Hz if that would check more than
+/// [`MAX_VERIFY_STATES`] states (`verify`; `map` checks before solving, in
+/// [`MapConfig::check_plan_size`]).
+///
+/// # Errors
+///
+/// The count and the limit, naming `--controller-rate`.
+pub(crate) fn check_verify_size(
+    plan: &mapper::plan::Plan,
+    name: &str,
+    rate: f64,
+) -> anyhow::Result<()> {
+    let leg_time: f64 = plan
+        .legs
+        .iter()
+        .map(|l| match (l.samples.first(), l.samples.last()) {
+            (Some(a), Some(b)) => b.t() - a.t(),
+            _ => 0.0,
+        })
+        .sum();
+    let samples: usize = plan.legs.iter().map(|l| l.samples.len()).sum();
+    let states = leg_time * rate + samples as f64;
+    if states > MAX_VERIFY_STATES {
+        bail!(
+            "{name}: its legs last {leg_time:.3e} s: verifying them at --controller-rate {rate} \
+             Hz would check {states:.2e} states, more than the limit of \
+             {MAX_VERIFY_STATES:.0e}; lower --controller-rate"
+        );
+    }
+    Ok(())
+}
+
 /// `--threads N` beyond the cores gives no speed, only threads: clamp it, with a warning.
 fn clamp_threads(n: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);

@@ -202,8 +202,7 @@ fn check_sample(
 /// Run the command.
 pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
     let started = std::time::Instant::now();
-    let bytes = std::fs::read(&args.plan)
-        .with_context(|| format!("cannot read {}", args.plan.display()))?;
+    let bytes = crate::files::read_input(&args.plan, "PLAN.mcap")?.bytes;
     let plan = match plan::read(&bytes) {
         Ok(p) => p,
         Err(e) => {
@@ -220,6 +219,11 @@ pub(crate) fn run(args: &VerifyArgs) -> anyhow::Result<Outcome> {
             &format!("{} (facility metadata)", args.plan.display()),
         )?,
     };
+    crate::config::check_verify_size(
+        &plan,
+        &args.plan.display().to_string(),
+        args.controller_rate,
+    )?;
     tracing::info!("read the plan in {:.3} s", started.elapsed().as_secs_f64());
     let checked = std::time::Instant::now();
     let report = verify_plan(&plan, &facility, args.controller_rate)?;
