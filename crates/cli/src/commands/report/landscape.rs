@@ -636,7 +636,7 @@ pub(crate) fn compute(
     };
     let pre = pre_settings(p).with_context(ctx)?;
     let settings = solve_settings(p).with_context(ctx)?;
-    let legs = preprocess::legs(&mission, &pre).with_context(ctx)?;
+    let legs = preprocess::legs(mission, &pre).with_context(ctx)?;
     let leg = rebuild_leg(&legs, rec, settings.split_overlap).with_context(ctx)?;
 
     // Replay the piece to learn which samples the accepted SQP run used.
