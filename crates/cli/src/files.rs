@@ -191,23 +191,9 @@ impl Inputs {
     }
 }
 
-/// Follow `path` through symlinks (up to 40, as the kernel does) to the path that is written.
+/// The path a write to `path` replaces (symlinks followed).
 fn resolve_links(path: &Path) -> anyhow::Result<PathBuf> {
-    let mut p = path.to_path_buf();
-    for _ in 0..40 {
-        match std::fs::symlink_metadata(&p) {
-            Ok(m) if m.file_type().is_symlink() => {
-                let link = std::fs::read_link(&p)
-                    .with_context(|| format!("cannot read the link {}", p.display()))?;
-                p = match p.parent() {
-                    Some(dir) if link.is_relative() => dir.join(link),
-                    _ => link,
-                };
-            }
-            _ => return Ok(p),
-        }
-    }
-    bail!("{}: too many levels of symbolic links", path.display())
+    Ok(mapper::plan::resolve_output(path)?)
 }
 
 /// Check, without creating anything, that `dir` (named by `flag`) is a writable directory or
@@ -397,20 +383,6 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("zeros") && e.contains("1 MiB"), "{e}");
-    }
-
-    #[test]
-    fn links_resolve_relative_to_their_directory() {
-        let d = tempfile::tempdir().unwrap();
-        std::fs::write(d.path().join("a"), "x").unwrap();
-        std::os::unix::fs::symlink("a", d.path().join("b")).unwrap();
-        std::os::unix::fs::symlink("b", d.path().join("c")).unwrap();
-        assert_eq!(
-            resolve_links(&d.path().join("c")).unwrap(),
-            d.path().join("a")
-        );
-        std::os::unix::fs::symlink("loop", d.path().join("loop")).unwrap();
-        assert!(resolve_links(&d.path().join("loop")).is_err());
     }
 
     #[test]

@@ -1030,8 +1030,40 @@ fn scene_update(scene: &Scene, s: &PlanSample, ns: u64, frames: &Frames) -> foxg
     }
 }
 
+/// The file a write to `path` replaces: `path` with symlinks followed (up to 40, as the kernel
+/// does; relative links against their directory), so that the link itself is kept.
+///
+/// # Errors
+///
+/// [`PlanError::Io`] for an unreadable link or a loop.
+pub fn resolve_output(path: &Path) -> Result<PathBuf, PlanError> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p).map_err(|source| PlanError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(PlanError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other("too many levels of symbolic links"),
+    })
+}
+
 /// Write `bytes` to `path` atomically: a temp file in the same directory, flushed and synced,
 /// then renamed over `path`. On any error the temp file is removed and `path` is untouched.
+/// A symlink is followed and its target replaced (the link is kept, see [`resolve_output`]);
+/// an existing target that is not a regular file (`/dev/null`, a FIFO) is written in place,
+/// never renamed over.
 ///
 /// # Errors
 ///
@@ -1041,6 +1073,19 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlanError> {
         let p = p.to_path_buf();
         move |source| PlanError::Io { path: p, source }
     };
+    let path = &resolve_output(path)?;
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_dir() && !m.file_type().is_file() {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io(path))?;
+            return f
+                .write_all(bytes)
+                .and_then(|()| f.flush())
+                .map_err(io(path));
+        }
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),

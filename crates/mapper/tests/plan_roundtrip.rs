@@ -253,6 +253,34 @@ fn atomic_write_leaves_no_temp_file() {
     assert!(plan::write_atomically(&dir.path().join("no/such/p.mcap"), &bytes).is_err());
 }
 
+#[test]
+fn atomic_write_follows_links_and_writes_devices_in_place() {
+    use std::os::unix::fs::{symlink, FileTypeExt};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    std::fs::write(d.join("sub/a.mcap"), "old").unwrap();
+    symlink("sub/a.mcap", d.join("b.mcap")).unwrap();
+    symlink("b.mcap", d.join("c.mcap")).unwrap();
+    assert_eq!(
+        plan::resolve_output(&d.join("c.mcap")).unwrap(),
+        d.join("sub/a.mcap")
+    );
+    let (bytes, _) = plan::encode(&input()).unwrap();
+    plan::write_atomically(&d.join("c.mcap"), &bytes).unwrap();
+    for link in ["b.mcap", "c.mcap"] {
+        let m = std::fs::symlink_metadata(d.join(link)).unwrap();
+        assert!(m.file_type().is_symlink(), "{link} was replaced");
+    }
+    assert_eq!(std::fs::read(d.join("sub/a.mcap")).unwrap(), bytes);
+    assert_eq!(std::fs::read_dir(d.join("sub")).unwrap().count(), 1);
+    symlink("loop", d.join("loop")).unwrap();
+    assert!(plan::write_atomically(&d.join("loop"), &bytes).is_err());
+    plan::write_atomically(std::path::Path::new("/dev/null"), &bytes).unwrap();
+    let m = std::fs::symlink_metadata("/dev/null").unwrap();
+    assert!(m.file_type().is_char_device(), "/dev/null was replaced");
+}
+
 const PY_CHECK: &str = r#"
 import json
 import sys
