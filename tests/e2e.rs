@@ -10,5 +10,7 @@ mod cli_kin;
 mod cli_map;
 /// report: the cost/constraint landscape figure, its data files and options.
 mod cli_report;
+/// map on a sparse independent mission: the verified plan of what can be flown.
+mod cli_sparse;
 /// Running the binary in fresh directories.
 mod util;

@@ -1124,3 +1124,79 @@ impl From<ConstraintError> for LegStatus {
         LegStatus::Failed(e.to_string())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::CircularLeg;
+
+    fn outcome_with(first: MotionViolation) -> LegOutcome {
+        let leg = CircularLeg {
+            samples: 20,
+            ..CircularLeg::default()
+        }
+        .build();
+        let mut o = failed(&leg, "4".into(), None, 0, String::new(), Instant::now());
+        o.status = LegStatus::NotCertified;
+        o.motion = Some(MotionSummary {
+            states: 0,
+            proved_states: 0,
+            violations: 1,
+            initial_violations: 1,
+            first: Some(first),
+            rounds: 0,
+            backed_off_rows: 0,
+        });
+        o
+    }
+
+    #[test]
+    fn a_joint_step_cuts_the_piece_at_its_interval_without_overlap() {
+        // A wrist flip between samples 7 and 8: each side keeps its own continuous branch and
+        // the interval that flips belongs to neither.
+        let o = outcome_with(MotionViolation {
+            sample: 7,
+            t: 7.0,
+            between_samples: true,
+            check: Check::JointStep { robot: 0, joint: 3 },
+            value: 3.1,
+        });
+        let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
+        assert_eq!(a.samples.len(), 8);
+        assert_eq!(b.samples.len(), 12);
+        assert_eq!(a.mission_range, (0, 7));
+        assert_eq!(b.mission_range, (8, 19));
+        assert_eq!(b.samples[0].t, 0.0, "times re-based");
+        let dt = o.leg.samples[8].t;
+        assert!((b.t0_mission - dt / o.leg.scaling.delta_t).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_infeasible_piece_is_halved_with_overlap() {
+        let mut o = outcome_with(MotionViolation {
+            sample: 3,
+            t: 3.0,
+            between_samples: true,
+            check: Check::JointStep { robot: 1, joint: 5 },
+            value: 1.0,
+        });
+        o.status = LegStatus::Infeasible;
+        let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
+        assert_eq!(a.mission_range, (0, 12));
+        assert_eq!(b.mission_range, (8, 19));
+    }
+
+    #[test]
+    fn the_last_interval_cut_leaves_a_single_sample() {
+        let o = outcome_with(MotionViolation {
+            sample: 18,
+            t: 18.0,
+            between_samples: true,
+            check: Check::JointStep { robot: 0, joint: 3 },
+            value: 3.1,
+        });
+        let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
+        assert_eq!((a.samples.len(), b.samples.len()), (19, 1));
+        assert!(cut_leg(&o.leg, 19).is_none());
+    }
+}

@@ -1,4 +1,4 @@
-//! Third-party CCSDS example messages (Orekit, python `oem`; /work/shared/ccsds-examples):
+//! Third-party CCSDS example messages (Orekit, python `oem`; `tests/data/ccsds-examples`):
 //! every `valid/` file is accepted or refused for an unsupported version / attitude type with a
 //! clear message; every `invalid/` file is refused with a message naming file and line.
 
@@ -7,17 +7,11 @@ use std::path::{Path, PathBuf};
 use mapper::ccsds::{Aem, Oem};
 use mapper::input_error::InputErrorKind;
 
+/// The examples, copied into the repository with their sources (`SOURCES.md`).
 fn examples() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/ccsds-examples");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "note: {} not found, skipping the third-party CCSDS examples",
-            d.display()
-        );
-        None
-    }
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/ccsds-examples");
+    assert!(d.is_dir(), "{} is missing", d.display());
+    Some(d)
 }
 
 fn files(dir: &Path) -> Vec<PathBuf> {

@@ -447,10 +447,28 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         })?;
     }
     let samples: usize = run.input.legs.iter().map(|l| l.samples.len()).sum();
+    // Mission samples inside pieces written to the plan (overlaps counted once).
+    let mission_samples = run.config.mission.samples.len();
+    let mapped = {
+        let mut seen = std::collections::BTreeSet::new();
+        for o in run.outcomes.iter().filter(|o| planned(o)) {
+            seen.extend(o.leg.samples.iter().map(|s| s.mission_index));
+        }
+        // A rejected plan (--keep-rejected) maps nothing.
+        if verified {
+            seen.len()
+        } else {
+            0
+        }
+    };
     let total = format!(
-        "{} legs, {} samples, {} states verified at {} Hz, {} violations, {} bytes{}, {:.2} s",
+        "{} legs, {} samples (mapped {} of {} mission samples, {:.1} %), {} states verified at \
+         {} Hz, {} violations, {} bytes{}, {:.2} s",
         rows.len(),
         samples,
+        mapped,
+        mission_samples,
+        100.0 * mapped as f64 / mission_samples.max(1) as f64,
         report.states,
         args.controller_rate,
         report.violations.len(),
@@ -468,6 +486,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             "verified_states": report.states,
             "violations": report.violations.len(),
             "skipped": bad_legs,
+            "coverage": {"mission_samples": mission_samples, "mapped": mapped},
             "plan": written.as_ref().map(|p| p.display().to_string()),
             "bytes": summary.bytes,
             "ok": ok,

@@ -11,7 +11,6 @@
 use crate::cli::VerifyArgs;
 use crate::config::load_facility;
 use crate::Outcome;
-use anyhow::Context;
 use mapper::facility::Facility;
 use mapper::plan::{self, Plan};
 use serde::Serialize;
