@@ -128,6 +128,11 @@ pub(crate) struct MapArgs {
     /// The whole mission in one CSV file (columns documented in the README).
     #[arg(long, value_name = "FILE")]
     pub(crate) csv: Option<PathBuf>,
+    /// Accept mission input that fails the plausibility checks (ranges beyond 1,000 km, speeds
+    /// far above escape speed, the Sun outside 0.01-100 AU, velocities that disagree with the
+    /// positions, swapped --oem/--sun-oem, an AEM of another body than the OEMs' centre).
+    #[arg(long)]
+    pub(crate) allow_implausible: bool,
     /// Facility description (TOML, as printed by `raffaello-map facility`). Default: RAFFAELLO.
     #[arg(long, value_name = "FILE")]
     pub(crate) facility: Option<PathBuf>,

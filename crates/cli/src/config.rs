@@ -6,7 +6,7 @@ use crate::cli::MapArgs;
 use anyhow::Context;
 use mapper::facility::Facility;
 use mapper::legs::SolveSettings;
-use mapper::mission::Mission;
+use mapper::mission::{Mission, ReadOptions};
 use mapper::plan::InputRecord;
 use mapper::preprocess::{Settings, TimeScale};
 use std::path::Path;
@@ -59,14 +59,17 @@ impl MapConfig {
     /// invalid scales.
     pub(crate) fn from_args(args: &MapArgs) -> anyhow::Result<Self> {
         let mut inputs = Vec::new();
+        let read_options = ReadOptions {
+            allow_implausible: args.allow_implausible,
+        };
         let mission = if let Some(csv) = &args.csv {
             read_input("csv", csv, &mut inputs)?;
-            Mission::from_csv(csv)?
+            Mission::from_csv_with(csv, &read_options)?
         } else if let (Some(oem), Some(aem), Some(sun)) = (&args.oem, &args.aem, &args.sun_oem) {
             read_input("oem", oem, &mut inputs)?;
             read_input("aem", aem, &mut inputs)?;
             read_input("sun_oem", sun, &mut inputs)?;
-            Mission::from_ccsds(oem, aem, sun)?
+            Mission::from_ccsds_with(oem, aem, sun, &read_options)?
         } else {
             let m = mapper::itokawa::mission().clone();
             let text = mapper::export::csv(&m);

@@ -36,7 +36,7 @@ use crate::input_error::{
     InputError, InputErrorKind, Result, MAX_LINE_BYTES, QUATERNION_NORM_TOLERANCE,
     UNIT_VECTOR_TOLERANCE,
 };
-use crate::mission::{Mission, MissionSample};
+use crate::mission::{Mission, MissionSample, ReadOptions};
 
 /// Column names, in the order [`crate::export::csv`] writes them.
 pub const COLUMNS: [&str; 18] = [
@@ -49,14 +49,95 @@ const R_UNITS: &[(&str, f64)] = &[("m", 1.0), ("km", 1e3)];
 const V_UNITS: &[(&str, f64)] = &[("m/s", 1.0), ("km/s", 1e3)];
 const NO_UNITS: &[(&str, f64)] = &[("", 1.0), ("-", 1.0)];
 
+/// The header names accepted for a column besides its own: `<quantity>_<axis>[_<unit>]`
+/// as in `t_s, r_x_km, v_x_kms, q_w, q_x, sun_x` (unit suffixes `s min h`, `m km`,
+/// `ms mps kms kmps`). Returns the column and the unit the suffix gives.
+fn column_alias(lower: &str) -> Option<(&'static str, Option<&'static str>)> {
+    let (base, unit) = match lower.rsplit_once('_') {
+        Some((b, u)) if !matches!(u, "w" | "x" | "y" | "z" | "nt" | "nc") => (b, Some(u)),
+        _ => (lower, None),
+    };
+    let axis = |a: &str, names: [&'static str; 3]| match a {
+        "x" => Some(names[0]),
+        "y" => Some(names[1]),
+        "z" => Some(names[2]),
+        _ => None,
+    };
+    let (col, allowed): (&'static str, &[(&str, &'static str)]) = match base.split_once('_') {
+        None if base == "t" => ("t", &[("s", "s"), ("min", "min"), ("h", "h")]),
+        Some(("r", a)) => (axis(a, ["rx", "ry", "rz"])?, &[("m", "m"), ("km", "km")]),
+        Some(("v", a)) => (
+            axis(a, ["vx", "vy", "vz"])?,
+            &[
+                ("ms", "m/s"),
+                ("mps", "m/s"),
+                ("kms", "km/s"),
+                ("kmps", "km/s"),
+            ],
+        ),
+        Some(("q", a)) if unit.is_none() => (
+            match a {
+                "w" => "qw_nt",
+                _ => axis(a, ["qx_nt", "qy_nt", "qz_nt"])?,
+            },
+            &[],
+        ),
+        Some(("sun", a)) if unit.is_none() => (axis(a, ["sx", "sy", "sz"])?, &[]),
+        _ => return None,
+    };
+    match unit {
+        None => Some((col, None)),
+        Some(u) => allowed
+            .iter()
+            .find(|(suffix, _)| *suffix == u)
+            .map(|(_, unit)| (col, Some(*unit))),
+    }
+}
+
+/// The expected header, for error messages.
+pub(crate) fn expected_columns() -> String {
+    format!(
+        "expected columns: t (or epoch), {}; optional: {} (aliases such as t_s, r_x_km, \
+         v_x_kms, q_w..q_z, sun_x..sun_z are accepted)",
+        COLUMNS[1..14].join(", "),
+        COLUMNS[14..].join(", ")
+    )
+}
+
+/// The unit name of a factor among a column's units, for messages.
+fn unit_name(column: &str, factor: f64) -> &'static str {
+    let units = match column {
+        "t" => T_UNITS,
+        "rx" | "ry" | "rz" => R_UNITS,
+        "vx" | "vy" | "vz" => V_UNITS,
+        _ => NO_UNITS,
+    };
+    units.iter().find(|u| u.1 == factor).map_or("", |u| u.0)
+}
+
 /// Reads a mission CSV file (layout in the module doc).
 pub fn from_path(path: &Path) -> Result<Mission> {
+    from_path_with(path, &ReadOptions::default())
+}
+
+/// [`from_path`] with reader options.
+pub fn from_path_with(path: &Path, options: &ReadOptions) -> Result<Mission> {
     let text = crate::input_error::read_text(path)?;
-    parse(&text, path)
+    parse_with(&text, path, options)
 }
 
 /// Parses mission CSV text; `source` names it in errors.
 pub fn parse(text: &str, source: &Path) -> Result<Mission> {
+    parse_with(text, source, &ReadOptions::default())
+}
+
+/// [`parse`] with reader options: unless [`ReadOptions::allow_implausible`], the checks of
+/// [`crate::plausibility`] (velocity against positions over the whole table, range, speed)
+/// run on the samples.
+pub fn parse_with(text: &str, source: &Path, options: &ReadOptions) -> Result<Mission> {
+    let text = crate::input_error::strip_bom(text);
+    let cut_line = kvn::unterminated_last_line(text);
+    let mut prev_last_field: Option<&str> = None;
     let file = source;
     let err = |line: usize, field: &'static str, kind: InputErrorKind| {
         InputError::new(file, line, field, kind)
@@ -129,20 +210,34 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                     _ => (*f, None),
                 };
                 let lower = n.to_ascii_lowercase();
+                let mut unit = unit;
                 let stat: &'static str = if lower == "epoch" {
                     "epoch"
-                } else {
-                    COLUMNS
-                        .iter()
-                        .copied()
-                        .find(|c| *c == lower)
-                        .ok_or_else(|| {
-                            err(
+                } else if let Some(c) = COLUMNS.iter().copied().find(|c| *c == lower) {
+                    c
+                } else if let Some((c, u)) = column_alias(&lower) {
+                    if let (Some(a), Some(b)) = (unit, u) {
+                        if !a.eq_ignore_ascii_case(b) {
+                            return Err(err(
                                 no,
-                                "",
-                                InputErrorKind::UnknownKeyword(format!("CSV column `{n}`")),
-                            )
-                        })?
+                                c,
+                                InputErrorKind::UnknownUnit(format!(
+                                    "{a} (column `{n}` already says {b})"
+                                )),
+                            ));
+                        }
+                    }
+                    unit = unit.or(u);
+                    c
+                } else {
+                    return Err(err(
+                        no,
+                        "",
+                        InputErrorKind::UnknownKeyword(format!(
+                            "CSV column `{n}` ({})",
+                            expected_columns()
+                        )),
+                    ));
                 };
                 if c.iter().any(|x| x.0 == stat) {
                     return Err(err(no, stat, InputErrorKind::DuplicateKeyword(stat.into())));
@@ -207,6 +302,26 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             cols = Some(c);
             continue;
         };
+        if cut_line == Some(no) {
+            // The file ends inside this row: refuse it if it is demonstrably cut.
+            let last = fields.last().copied().unwrap_or("");
+            let reason = if fields.len() != cols.len() {
+                Some(format!(
+                    "expected {} values (header), found {}",
+                    cols.len(),
+                    fields.len()
+                ))
+            } else if let Err(k) = kvn::number(last) {
+                Some(k.to_string())
+            } else {
+                prev_last_field.and_then(|p| kvn::looks_cut(last, p))
+            };
+            if let Some(reason) = reason {
+                let field = cols.get(fields.len().saturating_sub(1)).map_or("", |c| c.0);
+                return Err(err(no, field, InputErrorKind::CutLine(reason)));
+            }
+        }
+        prev_last_field = fields.last().copied();
         if fields.len() != cols.len() {
             return Err(err(
                 no,
@@ -238,6 +353,16 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                 continue;
             }
             let x = kvn::number(f).map_err(|k| err(no, cname, k))? * factor;
+            if !x.is_finite() {
+                return Err(err(
+                    no,
+                    cname,
+                    InputErrorKind::ConversionOverflow {
+                        text: kvn::truncate(f),
+                        unit: unit_name(cname, *factor).to_string(),
+                    },
+                ));
+            }
             let idx = COLUMNS.iter().position(|c| c == cname).unwrap_or(0);
             val[idx] = x;
             if idx >= 14 {
@@ -299,6 +424,9 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
     if samples.is_empty() {
         return Err(err(0, "", InputErrorKind::Empty));
     }
+    if !options.allow_implausible {
+        check_plausible(&samples, &lines_of, cols.as_deref().unwrap_or(&[]), file)?;
+    }
     let epoch0 = match (epoch0, first_epoch) {
         (Some(e), _) => e,
         (None, Some(e)) => {
@@ -315,10 +443,56 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
     })
 }
 
+/// The plausibility checks of [`crate::plausibility`] on CSV samples (`lines`: their line
+/// numbers; `cols`: the header's columns and SI factors, for the units in messages).
+fn check_plausible(
+    samples: &[MissionSample],
+    lines: &[usize],
+    cols: &[(&'static str, f64)],
+    file: &Path,
+) -> Result<()> {
+    let v_factor = cols.iter().find(|c| c.0 == "vx").map_or(1.0, |c| c.1);
+    let v_unit = (unit_name("vx", v_factor), v_factor);
+    let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let r: Vec<Vector3<f64>> = samples.iter().map(|s| s.r_n).collect();
+    let v: Vec<Vector3<f64>> = samples.iter().map(|s| s.v_n).collect();
+    if let Some(m) = crate::plausibility::velocity_mismatch(&t, &r, &v) {
+        let window: Vec<String> = m.window.iter().map(|&k| lines[k].to_string()).collect();
+        return Err(crate::mission::velocity_error(
+            file,
+            lines[m.index],
+            ["vx", "vy", "vz"][m.component],
+            &m,
+            &window.join(", "),
+            v_unit,
+        ));
+    }
+    if let Some((i, is_speed, msg)) = crate::plausibility::range_or_speed(&r, &v, v_unit) {
+        let c = if is_speed { v[i].iamax() } else { r[i].iamax() };
+        let field = if is_speed {
+            ["vx", "vy", "vz"][c]
+        } else {
+            ["rx", "ry", "rz"][c]
+        };
+        return Err(InputError::new(
+            file,
+            lines[i],
+            field,
+            InputErrorKind::Implausible(msg),
+        ));
+    }
+    Ok(())
+}
+
 impl Mission {
     /// Reads a mission from the CSV layout of [`crate::csv_mission`].
     pub fn from_csv(path: &Path) -> Result<Mission> {
         from_path(path)
+    }
+
+    /// [`Mission::from_csv`] with reader options.
+    pub fn from_csv_with(path: &Path, options: &ReadOptions) -> Result<Mission> {
+        from_path_with(path, options)
     }
 
     /// [`Mission::from_csv`] on text; `source_name` names it in errors.

@@ -105,6 +105,27 @@ pub enum InputErrorKind {
     InvalidValue(String),
     /// Files (or segments) that do not agree: frames, centres, time systems, overlaps, coverage.
     Inconsistent(String),
+    /// A value that is finite as written but overflows when converted to SI units.
+    ConversionOverflow {
+        /// The value as written.
+        text: String,
+        /// The unit it was converted from.
+        unit: String,
+    },
+    /// The file is not valid UTF-8 text.
+    InvalidUtf8 {
+        /// Byte offset (0-based, from the start of the file) of the first invalid byte.
+        offset: usize,
+        /// That byte.
+        byte: u8,
+    },
+    /// The file ends without a final newline inside a data line that looks cut short.
+    CutLine(String),
+    /// Well-formed, consistent input that cannot describe a real proximity mission (ranges,
+    /// speeds, Sun distance, velocities that disagree with the positions, swapped files). The
+    /// message gives the likely cause; [`crate::mission::ReadOptions::allow_implausible`]
+    /// (`--allow-implausible`) accepts it.
+    Implausible(String),
 }
 
 impl fmt::Display for InputErrorKind {
@@ -150,9 +171,30 @@ impl fmt::Display for InputErrorKind {
             K::FieldCount { expected, found } => {
                 write!(f, "expected {expected} values, found {found}")
             }
-            K::MissingColumn(c) => write!(f, "missing column {c}"),
+            K::MissingColumn(c) => write!(
+                f,
+                "missing column {c}; {}",
+                crate::csv_mission::expected_columns()
+            ),
             K::InvalidValue(m) => write!(f, "invalid value: {m}"),
             K::Inconsistent(m) => write!(f, "inconsistent input: {m}"),
+            K::ConversionOverflow { text, unit } => write!(
+                f,
+                "value `{text}` [{unit}] overflows when converted to SI units"
+            ),
+            K::InvalidUtf8 { offset, byte } => write!(
+                f,
+                "not UTF-8 text: invalid byte 0x{byte:02x} at byte offset {offset}"
+            ),
+            K::CutLine(m) => write!(
+                f,
+                "the file ends without a final newline inside this line, which looks cut: {m} \
+                 (if the line is complete, end the file with a newline)"
+            ),
+            K::Implausible(m) => write!(
+                f,
+                "implausible input: {m} (if this is intended, pass --allow-implausible)"
+            ),
         }
     }
 }
@@ -216,8 +258,37 @@ impl std::error::Error for InputError {}
 /// Result alias of the mission readers.
 pub type Result<T> = std::result::Result<T, InputError>;
 
-/// Reads a whole file as UTF-8 text, mapping failures to [`InputErrorKind::Io`].
+/// Reads a whole file as UTF-8 text, mapping failures to [`InputErrorKind::Io`] and invalid
+/// UTF-8 to [`InputErrorKind::InvalidUtf8`] (see [`text_from_bytes`]).
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, 0, "", InputErrorKind::Io(e.to_string())))
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::new(path, 0, "", InputErrorKind::Io(e.to_string())))?;
+    text_from_bytes(&bytes, path).map(str::to_string)
+}
+
+/// The text of a mission file's bytes: a leading UTF-8 byte-order mark is dropped; invalid
+/// UTF-8 is refused with [`InputErrorKind::InvalidUtf8`], naming the line and the byte offset
+/// of the first invalid byte.
+pub fn text_from_bytes<'a>(bytes: &'a [u8], file: &Path) -> Result<&'a str> {
+    match std::str::from_utf8(bytes) {
+        Ok(s) => Ok(strip_bom(s)),
+        Err(e) => {
+            let offset = e.valid_up_to();
+            let line = 1 + bytes[..offset].iter().filter(|&&b| b == b'\n').count();
+            Err(InputError::new(
+                file,
+                line,
+                "",
+                InputErrorKind::InvalidUtf8 {
+                    offset,
+                    byte: bytes[offset],
+                },
+            ))
+        }
+    }
+}
+
+/// `text` without a leading byte-order mark (U+FEFF).
+pub(crate) fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
 }

@@ -21,6 +21,7 @@ pub mod leg;
 pub mod legs;
 pub mod mission;
 pub mod plan;
+pub mod plausibility;
 pub mod preprocess;
 pub mod qp;
 pub mod sqp;

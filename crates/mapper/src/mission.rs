@@ -37,8 +37,253 @@ use std::path::Path;
 
 use hifitime::Epoch;
 
-use crate::ccsds::{kvn, Aem, Oem};
+use crate::ccsds::{kvn, Aem, Oem, OemSegment};
 use crate::input_error::{InputError, InputErrorKind, Result};
+pub use crate::plausibility::ReadOptions;
+use crate::plausibility::{self as plaus, AU_M};
+
+/// OEM velocity fields and their file unit, for messages.
+const OEM_VEL_FIELDS: [&str; 3] = ["X_DOT", "Y_DOT", "Z_DOT"];
+const KM_S: (&str, f64) = ("km/s", 1e3);
+
+/// The first velocity of an OEM's segments that disagrees with its positions
+/// ([`plaus::velocity_mismatch`], segment by segment), as an error.
+fn oem_velocity_check(oem: &Oem) -> Result<()> {
+    for seg in &oem.segments {
+        let e0 = match seg.states.first() {
+            Some(s) => s.epoch,
+            None => continue,
+        };
+        let t: Vec<f64> = seg
+            .states
+            .iter()
+            .map(|s| (s.epoch - e0).to_seconds())
+            .collect();
+        let r: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.r).collect();
+        let v: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.v).collect();
+        if let Some(m) = plaus::velocity_mismatch(&t, &r, &v) {
+            let lines: Vec<String> = m
+                .window
+                .iter()
+                .map(|&k| seg.states[k].line.to_string())
+                .collect();
+            return Err(velocity_error(
+                oem.source.as_path(),
+                seg.states[m.index].line,
+                OEM_VEL_FIELDS[m.component],
+                &m,
+                &lines.join(", "),
+                KM_S,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The error for a [`plaus::VelocityMismatch`] at `line` of `file` (`window_lines`: the lines
+/// whose positions were differenced; `unit`: the unit to print).
+pub(crate) fn velocity_error(
+    file: &Path,
+    line: usize,
+    field: &'static str,
+    m: &plaus::VelocityMismatch,
+    window_lines: &str,
+    unit: (&str, f64),
+) -> InputError {
+    let c = m.component;
+    InputError::new(
+        file,
+        line,
+        field,
+        InputErrorKind::Implausible(format!(
+            "velocity disagrees with the positions: {field} = {}, the positions on lines \
+             {window_lines} give {}; the velocity differs by {}, more than the {} that \
+             curvature and rounding allow: a value cut short or in the wrong unit on this line \
+             or a neighbouring one?",
+            plaus::in_unit(m.given[c], unit),
+            plaus::in_unit(m.from_positions[c], unit),
+            plaus::in_unit((m.given - m.from_positions).norm(), unit),
+            plaus::in_unit(m.allowed, unit),
+        )),
+    )
+}
+
+/// The OEMs' `CENTER_NAME`s against the AEM's target (see [`crate::plausibility`]); when two
+/// of the three agree, the third file is named. `a_is_n[k]`: the AEM segment `k`'s frame A is
+/// {N} (so frame B is the body frame).
+fn check_centres(
+    spacecraft: &Oem,
+    target: &Aem,
+    sun: &Oem,
+    a_is_n: &[bool],
+    options: &ReadOptions,
+) -> Result<()> {
+    let (Some(scm), Some(sunm), Some(tm)) = (
+        spacecraft.segments.first().map(|s| &s.metadata),
+        sun.segments.first().map(|s| &s.metadata),
+        target.segments.first().map(|s| &s.metadata),
+    ) else {
+        return Ok(());
+    };
+    let body_frame = if a_is_n.first().copied().unwrap_or(true) {
+        &tm.ref_frame_b
+    } else {
+        &tm.ref_frame_a
+    };
+    let names = [
+        tm.object_name.as_str(),
+        tm.object_id.as_str(),
+        body_frame.as_str(),
+    ];
+    let target_desc = format!(
+        "{} (OBJECT_ID {}, body frame {})",
+        tm.object_name, tm.object_id, body_frame
+    );
+    let sc_t = plaus::same_body(&scm.center_name, &names);
+    let sun_t = plaus::same_body(&sunm.center_name, &names);
+    let sc_sun = scm.center_name.eq_ignore_ascii_case(&sunm.center_name);
+    let (sc_file, sun_file) = (spacecraft.source.as_path(), sun.source.as_path());
+    let incons = |file: &Path, line: usize, msg: String| {
+        InputError::new(file, line, "CENTER_NAME", InputErrorKind::Inconsistent(msg))
+    };
+    match (sc_sun, sc_t, sun_t) {
+        (true, true, _) => Ok(()),
+        (true, false, _) if options.allow_implausible => Ok(()),
+        (true, false, _) => Err(InputError::new(
+            target.source.as_path(),
+            tm.line,
+            "OBJECT_NAME",
+            InputErrorKind::Implausible(format!(
+                "the AEM gives the attitude of {target_desc}, but both OEMs ({} and {}) are \
+                 centred on {}: the spacecraft and the Sun must be given relative to the \
+                 target's centre",
+                sc_file.display(),
+                sun_file.display(),
+                scm.center_name
+            )),
+        )),
+        (false, true, _) => Err(incons(
+            sun_file,
+            sunm.line,
+            format!(
+                "the Sun OEM is centred on {}, the spacecraft OEM {} on {} like the AEM's \
+                 target {target_desc}",
+                sunm.center_name,
+                sc_file.display(),
+                scm.center_name
+            ),
+        )),
+        (false, false, true) => Err(incons(
+            sc_file,
+            scm.line,
+            format!(
+                "the spacecraft OEM is centred on {}, the Sun OEM {} on {} like the AEM's \
+                 target {target_desc}",
+                scm.center_name,
+                sun_file.display(),
+                sunm.center_name
+            ),
+        )),
+        (false, false, false) => Err(incons(
+            sc_file,
+            scm.line,
+            format!(
+                "the spacecraft OEM is centred on {}, the Sun OEM {} on {}, and the AEM gives \
+                 the attitude of {target_desc}: all three must name the target",
+                scm.center_name,
+                sun_file.display(),
+                sunm.center_name
+            ),
+        )),
+    }
+}
+
+/// The plausibility checks of [`crate::plausibility`] on the spacecraft and Sun OEMs.
+fn check_plausible(spacecraft: &Oem, sun: &Oem) -> Result<()> {
+    let (sc_file, sun_file) = (spacecraft.source.as_path(), sun.source.as_path());
+    let (Some((_, sc_max)), Some((sun_min, _))) = (range_extremes(spacecraft), range_extremes(sun))
+    else {
+        return Ok(());
+    };
+    let name = |o: &Oem| {
+        o.segments
+            .first()
+            .map_or(String::new(), |s| s.metadata.object_name.clone())
+    };
+    let is_sun = |o: &Oem| name(o).trim().eq_ignore_ascii_case("SUN");
+    let sun_like = 0.01 * AU_M;
+    if (sc_max.0 >= sun_like && sun_min.0 < sun_like) || (is_sun(spacecraft) && !is_sun(sun)) {
+        return Err(InputError::new(
+            sc_file,
+            sc_max.1,
+            "X",
+            InputErrorKind::Implausible(format!(
+                "the spacecraft OEM (OBJECT_NAME = {}) places its object {} from the target and \
+                 the Sun OEM {} (OBJECT_NAME = {}) places its object {} from it: the \
+                 spacecraft and Sun files look swapped (--oem and --sun-oem)",
+                name(spacecraft),
+                plaus::distance(sc_max.0),
+                sun_file.display(),
+                name(sun),
+                plaus::distance(sun_min.0)
+            )),
+        ));
+    }
+    let (lo, hi) = plaus::SUN_DISTANCE_AU;
+    for s in sun.segments.iter().flat_map(|s| s.states.iter()) {
+        let d = s.r.norm();
+        if !(lo * AU_M..=hi * AU_M).contains(&d) {
+            return Err(InputError::new(
+                sun_file,
+                s.line,
+                "X",
+                InputErrorKind::Implausible(format!(
+                    "the Sun is {} from the target, outside {lo}-{hi} AU: a spacecraft \
+                     ephemeris given as the Sun OEM, or positions in the wrong unit?",
+                    plaus::distance(d)
+                )),
+            ));
+        }
+    }
+    oem_velocity_check(spacecraft)?;
+    oem_velocity_check(sun)?;
+    for seg in &spacecraft.segments {
+        let r: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.r).collect();
+        let v: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.v).collect();
+        if let Some((i, is_speed, msg)) = plaus::range_or_speed(&r, &v, KM_S) {
+            let x = if is_speed { v[i] } else { r[i] };
+            let c = x.iamax();
+            let field = if is_speed {
+                OEM_VEL_FIELDS[c]
+            } else {
+                ["X", "Y", "Z"][c]
+            };
+            return Err(InputError::new(
+                sc_file,
+                seg.states[i].line,
+                field,
+                InputErrorKind::Implausible(msg),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Smallest and largest position norms of an OEM's records, with the records' lines.
+fn range_extremes(oem: &Oem) -> Option<((f64, usize), (f64, usize))> {
+    let mut it = oem
+        .segments
+        .iter()
+        .flat_map(|s: &OemSegment| s.states.iter())
+        .map(|s| (s.r.norm(), s.line));
+    let first = it.next()?;
+    Some(it.fold((first, first), |(lo, hi), x| {
+        (
+            if x.0 < lo.0 { x } else { lo },
+            if x.0 > hi.0 { x } else { hi },
+        )
+    }))
+}
 
 impl Mission {
     /// Reads a mission from three CCSDS KVN files (see [`crate::ccsds`]):
@@ -86,6 +331,31 @@ impl Mission {
 
     /// [`Mission::from_ccsds`] on already parsed messages.
     pub fn from_ccsds_parts(spacecraft: &Oem, target: &Aem, sun: &Oem) -> Result<Mission> {
+        Mission::from_ccsds_parts_with(spacecraft, target, sun, &ReadOptions::default())
+    }
+
+    /// [`Mission::from_ccsds`] with reader options.
+    pub fn from_ccsds_with(
+        spacecraft_oem: &Path,
+        target_aem: &Path,
+        sun_oem: &Path,
+        options: &ReadOptions,
+    ) -> Result<Mission> {
+        let sc = Oem::from_path(spacecraft_oem)?;
+        let att = Aem::from_path(target_aem)?;
+        let sun = Oem::from_path(sun_oem)?;
+        Mission::from_ccsds_parts_with(&sc, &att, &sun, options)
+    }
+
+    /// [`Mission::from_ccsds_parts`] with reader options: unless
+    /// [`ReadOptions::allow_implausible`], the checks of [`crate::plausibility`] run on the
+    /// spacecraft and Sun records.
+    pub fn from_ccsds_parts_with(
+        spacecraft: &Oem,
+        target: &Aem,
+        sun: &Oem,
+        options: &ReadOptions,
+    ) -> Result<Mission> {
         let sc_file = spacecraft.source.as_path();
         let Some(first_seg) = spacecraft.segments.iter().find(|s| !s.states.is_empty()) else {
             return Err(InputError::new(sc_file, 0, "", InputErrorKind::Empty));
@@ -152,18 +422,31 @@ impl Mission {
                 ));
             }
         }
+        let sun_file = sun.source.as_path();
+        let Some(sun_meta) = sun.segments.first().map(|s| &s.metadata) else {
+            return Err(InputError::new(sun_file, 0, "", InputErrorKind::Empty));
+        };
         for seg in &sun.segments {
             let m = &seg.metadata;
-            if !m.ref_frame.eq_ignore_ascii_case(&frame)
-                || !m.center_name.eq_ignore_ascii_case(&centre)
-            {
+            if !m.ref_frame.eq_ignore_ascii_case(&frame) {
                 return Err(incons(
-                    sun.source.as_path(),
+                    sun_file,
                     m.line,
                     "REF_FRAME",
                     format!(
-                        "Sun OEM uses {} centred on {}, the spacecraft OEM {} centred on {}",
-                        m.ref_frame, m.center_name, first_meta.ref_frame, first_meta.center_name
+                        "Sun OEM uses {}, the spacecraft OEM {}",
+                        m.ref_frame, first_meta.ref_frame
+                    ),
+                ));
+            }
+            if !m.center_name.eq_ignore_ascii_case(&sun_meta.center_name) {
+                return Err(incons(
+                    sun_file,
+                    m.line,
+                    "CENTER_NAME",
+                    format!(
+                        "segment centred on {}, the first segment on {}",
+                        m.center_name, sun_meta.center_name
                     ),
                 ));
             }
@@ -187,6 +470,11 @@ impl Mission {
                     ),
                 ));
             }
+        }
+
+        check_centres(spacecraft, target, sun, &a_is_n, options)?;
+        if !options.allow_implausible {
+            check_plausible(spacecraft, sun)?;
         }
 
         // Spacecraft records, segments joined.
@@ -227,6 +515,18 @@ impl Mission {
                         ),
                     )
                 })?;
+            if !sun_r.iter().all(|x| x.is_finite()) {
+                return Err(InputError::new(
+                    sun_file,
+                    0,
+                    "X",
+                    InputErrorKind::NonFinite(format!(
+                        "Sun position interpolated at the epoch of {} line {}",
+                        sc_file.display(),
+                        s.line
+                    )),
+                ));
+            }
             let sun_n = Unit::try_new(sun_r, 1e-9).ok_or_else(|| {
                 incons(
                     sun.source.as_path(),

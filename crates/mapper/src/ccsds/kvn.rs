@@ -39,8 +39,9 @@ pub(crate) struct Line<'a> {
 }
 
 /// Splits `text` into classified non-blank lines. Refuses over-long lines, control characters
-/// and malformed keyword lines.
+/// and malformed keyword lines. A leading byte-order mark is ignored.
 pub(crate) fn lines<'a>(text: &'a str, file: &Path) -> Result<Vec<Line<'a>>> {
+    let text = crate::input_error::strip_bom(text);
     let mut out = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let no = i + 1;
@@ -105,6 +106,44 @@ pub(crate) fn lines<'a>(text: &'a str, file: &Path) -> Result<Vec<Line<'a>>> {
         });
     }
     Ok(out)
+}
+
+/// The 1-based number of the last line of `text` when the text does not end with a line
+/// break (the last line may then have been cut short); `None` otherwise.
+pub(crate) fn unterminated_last_line(text: &str) -> Option<usize> {
+    let text = crate::input_error::strip_bom(text);
+    if text.is_empty() || text.ends_with('\n') || text.ends_with('\r') {
+        return None;
+    }
+    Some(text.lines().count())
+}
+
+/// Does `last`, the last value of a line that ends the file without a line break, look cut
+/// compared with `previous`, the same column on the previous data line? Values written with
+/// one fixed format have the same exponent width, so a value that has lost its exponent, or
+/// has fewer exponent digits than the previous line's, is taken as cut (the reason is
+/// returned). Values without exponents are not judged here (shortest round-trip formats
+/// vary in length); the velocity check of [`crate::mission`] catches what is left.
+pub(crate) fn looks_cut(last: &str, previous: &str) -> Option<String> {
+    fn exponent_digits(s: &str) -> Option<usize> {
+        let p = s.find(['e', 'E'])?;
+        let e = s[p + 1..].trim_start_matches(['+', '-']);
+        Some(e.bytes().take_while(u8::is_ascii_digit).count())
+    }
+    let prev = exponent_digits(previous)?;
+    match exponent_digits(last) {
+        None => Some(format!(
+            "the last value `{}` has no exponent where the previous line has `{}`",
+            truncate(last),
+            truncate(previous)
+        )),
+        Some(d) if d < prev => Some(format!(
+            "the last value `{}` has a {d}-digit exponent where the previous line has `{}`",
+            truncate(last),
+            truncate(previous)
+        )),
+        Some(_) => None,
+    }
 }
 
 /// Shortens a line for an error message.
@@ -322,6 +361,18 @@ mod tests {
             assert!(epoch(s, TimeScale::UTC).is_err(), "{s}");
         }
         assert!(epoch("1997-000T00:00:00", TimeScale::UTC).is_err());
+    }
+
+    #[test]
+    fn cut_values() {
+        assert!(looks_cut("6.45859575174896e-0", "6.45239416955139e-06").is_some());
+        assert!(looks_cut("6.4585957", "6.45239416955139e-06").is_some());
+        assert!(looks_cut("6.45859575174896e-06", "6.45239416955139e-06").is_none());
+        assert!(looks_cut("-6.1e-06", "6.45239416955139e-06").is_none());
+        assert!(looks_cut("0.40759", "0.407596070853029").is_none());
+        assert_eq!(unterminated_last_line("a\nb"), Some(2));
+        assert_eq!(unterminated_last_line("a\nb\n"), None);
+        assert_eq!(unterminated_last_line(""), None);
     }
 
     #[test]

@@ -175,7 +175,22 @@ pub(crate) fn data_values(
             }
             None => 1.0,
         };
-        out.push(x * f);
+        let si = x * f;
+        if !si.is_finite() {
+            let unit = unit
+                .or_else(|| units.get(idx).and_then(|u| u.first()).map(|u| u.0))
+                .unwrap_or("");
+            return Err(InputError::new(
+                file,
+                line,
+                field,
+                InputErrorKind::ConversionOverflow {
+                    text: kvn::truncate(num),
+                    unit: unit.to_string(),
+                },
+            ));
+        }
+        out.push(si);
         i += 1;
     }
     Ok(out)
@@ -191,13 +206,14 @@ impl Oem {
     /// Parses OEM KVN text; `source` names it in errors.
     pub fn parse(text: &str, source: &Path) -> Result<Oem> {
         let file = source;
+        let cut = kvn::unterminated_last_line(text);
         let (header, segments) = read_message(
             text,
             file,
             "CCSDS_OEM_VERS",
             HEADER_KEYS,
             "META_START (no ephemeris segment)",
-            |lines, pos, meta_line, _| parse_segment(lines, pos, meta_line, file),
+            |lines, pos, meta_line, _| parse_segment(lines, pos, meta_line, file, cut),
         )?;
         Ok(Oem {
             source: source.to_path_buf(),
@@ -214,6 +230,7 @@ fn parse_segment(
     pos: &mut usize,
     meta_line: usize,
     file: &Path,
+    cut_line: Option<usize>,
 ) -> Result<OemSegment> {
     let block = read_block(lines, pos, META_KEYS, Some("META_STOP"), meta_line, file)?;
     let object_name = block.text("OBJECT_NAME", file)?;
@@ -275,6 +292,8 @@ fn parse_segment(
     // Data lines.
     let mut states: Vec<StateVector> = Vec::new();
     let mut covariances_skipped = 0;
+    // Tokens of the previous data line (to judge a cut last line).
+    let mut prev_tokens: Option<&[&str]> = None;
     while let Some(l) = lines.get(*pos) {
         match &l.item {
             Item::Comment => {}
@@ -308,7 +327,7 @@ fn parse_segment(
                 let epoch_text = t[0];
                 let epoch = record_epoch(epoch_text, scale, l.no, file)?;
                 let n = t.len() - 1;
-                let vals = data_values(
+                let parsed = data_values(
                     &t[1..],
                     &[
                         POS_UNITS, POS_UNITS, POS_UNITS, VEL_UNITS, VEL_UNITS, VEL_UNITS,
@@ -317,9 +336,9 @@ fn parse_segment(
                     &FIELDS,
                     l.no,
                     file,
-                )?;
-                if vals.len() != 6 && vals.len() != 9 {
-                    return Err(InputError::new(
+                );
+                let count_error = || {
+                    InputError::new(
                         file,
                         l.no,
                         "",
@@ -327,8 +346,37 @@ fn parse_segment(
                             expected: "epoch + 6 or epoch + 9".into(),
                             found: n,
                         },
-                    ));
+                    )
+                };
+                if cut_line == Some(l.no) {
+                    // The file ends inside this line: refuse it if it is demonstrably cut.
+                    let reason = match &parsed {
+                        Err(e) => Some(e.kind().to_string()),
+                        Ok(v) if v.len() != 6 && v.len() != 9 => {
+                            Some(count_error().kind().to_string())
+                        }
+                        Ok(_) => prev_tokens
+                            .filter(|p: &&[&str]| p.len() == t.len())
+                            .and_then(|p| kvn::looks_cut(t[t.len() - 1], p[p.len() - 1])),
+                    };
+                    if let Some(reason) = reason {
+                        let field = match &parsed {
+                            Err(e) => e.field(),
+                            Ok(v) => FIELDS.get(v.len().saturating_sub(1)).copied().unwrap_or(""),
+                        };
+                        return Err(InputError::new(
+                            file,
+                            l.no,
+                            field,
+                            InputErrorKind::CutLine(reason),
+                        ));
+                    }
                 }
+                let vals = parsed?;
+                if vals.len() != 6 && vals.len() != 9 {
+                    return Err(count_error());
+                }
+                prev_tokens = Some(t.as_slice());
                 check_in_span(epoch, start_time, stop_time, epoch_text, l.no, file)?;
                 let s = StateVector {
                     epoch,
