@@ -10,10 +10,15 @@ fn oem(object: &str) -> String {
     );
     s += &format!("OBJECT_NAME = {object}\nOBJECT_ID = X\nCENTER_NAME = ITOKAWA\nREF_FRAME = ECLIPJ2000\nTIME_SYSTEM = UTC\n");
     s += "START_TIME = 2026-001T00:00:00\nSTOP_TIME = 2026-001T00:10:00\nMETA_STOP\n";
+    // The Sun about 1 AU away (the readers refuse a Sun nearer than 0.01 AU).
+    let f = if object == "SUN" { 7.0e7 } else { 1.0 };
     for k in 0..=10 {
         s += &format!(
-            "2026-001T00:{k:02}:00 2.0 {} 0.5 0 0.0001 0\n",
-            0.006 * k as f64
+            "2026-001T00:{k:02}:00 {} {} {} 0 {} 0\n",
+            2.0 * f,
+            0.006 * k as f64 * f,
+            0.5 * f,
+            0.0001 * f
         );
     }
     s

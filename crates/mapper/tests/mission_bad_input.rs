@@ -7,7 +7,7 @@ use std::path::Path;
 
 use mapper::ccsds::{Aem, Oem};
 use mapper::input_error::{InputError, InputErrorKind, MAX_LINE_BYTES};
-use mapper::mission::Mission;
+use mapper::mission::{Mission, ReadOptions};
 
 const OEM: &str = "CCSDS_OEM_VERS = 2.0
 CREATION_DATE = 2026-01-01T00:00:00
@@ -290,7 +290,11 @@ fn units() {
     assert_eq!(e.field(), "TIME_SYSTEM");
     // CSV: km accepted, parsecs refused.
     let t = CSV.replace("t,rx,", "t [min],rx [km],");
-    let m = Mission::from_csv_str(&t, "x").unwrap();
+    // (In these units the velocities no longer match the positions: plausibility checks off.)
+    let lax = ReadOptions {
+        allow_implausible: true,
+    };
+    let m = mapper::csv_mission::parse_with(&t, Path::new("x"), &lax).unwrap();
     assert_eq!(m.samples[1].t, 3600.0);
     assert_eq!(m.samples[0].r_n.x, 2.0e6);
     let t = CSV.replace("vx,", "vx [pc/s],");
@@ -447,7 +451,11 @@ fn display_format() {
 
 #[test]
 fn inconsistent_files() {
-    let sun = OEM.replace("OBJECT_NAME = SC", "OBJECT_NAME = SUN");
+    // The Sun 1.5e8 km away, moving like the spacecraft (the readers refuse a Sun nearer
+    // than 0.01 AU).
+    let sun = OEM
+        .replace("OBJECT_NAME = SC", "OBJECT_NAME = SUN")
+        .replace(" 2.0 ", " 1.5e8 ");
     // Good combination.
     let m = Mission::from_ccsds_str(OEM, "sc.oem", AEM, "t.aem", &sun, "sun.oem").unwrap();
     assert_eq!(m.samples.len(), 4);
@@ -464,4 +472,353 @@ fn inconsistent_files() {
     let e = Mission::from_ccsds_str(OEM, "sc.oem", &short, "t.aem", &sun, "sun.oem").unwrap_err();
     assert!(matches!(e.kind(), InputErrorKind::Inconsistent(_)));
     check(&e, "sc.oem", 16, "EPOCH");
+}
+
+// Issue 10, item 7: input wrong in meaning, not syntax. The realistic cases start from the
+// practice mission of tests/data/missions/practice_approach (see its README).
+
+fn practice(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/missions/practice_approach")
+        .join(name);
+    std::fs::read_to_string(p).unwrap()
+}
+
+fn practice_ccsds(sc: &str, aem: &str, sun: &str) -> Result<Mission, InputError> {
+    Mission::from_ccsds_str(sc, "spacecraft.oem", aem, "target.aem", sun, "sun.oem")
+}
+
+fn lax() -> ReadOptions {
+    ReadOptions {
+        allow_implausible: true,
+    }
+}
+
+fn parts(sc: &str, aem: &str, sun: &str) -> (Oem, Aem, Oem) {
+    (
+        Oem::parse(sc, Path::new("spacecraft.oem")).unwrap(),
+        Aem::parse(aem, Path::new("target.aem")).unwrap(),
+        Oem::parse(sun, Path::new("sun.oem")).unwrap(),
+    )
+}
+
+/// Multiplies every number of the OEM's data lines by `f`.
+fn scale_oem(text: &str, f: f64) -> String {
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with("20") && !l.contains('=') {
+            let mut t = l.split_whitespace();
+            out += t.next().unwrap();
+            for x in t {
+                out += &format!(" {:e}", x.parse::<f64>().unwrap() * f);
+            }
+        } else {
+            out += l;
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn implausible(e: &InputError, needle: &str) {
+    assert!(
+        matches!(e.kind(), InputErrorKind::Implausible(m) if m.contains(needle)),
+        "{e}"
+    );
+    assert!(e.to_string().contains("--allow-implausible"), "{e}");
+}
+
+#[test]
+fn cut_last_line_without_final_newline_is_refused() {
+    let sc = practice("spacecraft.oem");
+    let whole = sc.trim_end();
+    let n = whole.lines().count();
+    // Cut inside the last number: Z_DOT `7.41341164672259e-06` becomes `…e-0`, 10⁶ too large.
+    let cut = whole.strip_suffix('6').unwrap();
+    let e = Oem::parse(cut, Path::new("spacecraft.oem")).unwrap_err();
+    assert!(
+        matches!(e.kind(), InputErrorKind::CutLine(m) if m.contains("7.41341164672259e-0`")),
+        "{e}"
+    );
+    check(&e, "spacecraft.oem", n, "Z_DOT");
+    assert!(e.to_string().contains("end the file with a newline"), "{e}");
+    // Cut after the X_DOT value: too few values, the last one read is X_DOT.
+    let last = whole.lines().last().unwrap();
+    let keep: Vec<&str> = last.split_whitespace().take(5).collect();
+    let cut = format!("{}{}", &whole[..whole.len() - last.len()], keep.join(" "));
+    let e = Oem::parse(&cut, Path::new("spacecraft.oem")).unwrap_err();
+    assert!(matches!(e.kind(), InputErrorKind::CutLine(_)), "{e}");
+    check(&e, "spacecraft.oem", n, "X_DOT");
+    // A cut exponent that leaves a number is cut too: `e-06` → `e-`.
+    let e = Oem::parse(&whole[..whole.len() - 2], Path::new("spacecraft.oem")).unwrap_err();
+    assert!(matches!(e.kind(), InputErrorKind::CutLine(_)), "{e}");
+    // A complete last line without a final newline is fine, and so is the whole mission.
+    Oem::parse(whole, Path::new("spacecraft.oem")).unwrap();
+    practice_ccsds(whole, &practice("target.aem"), &practice("sun.oem")).unwrap();
+    // The CSV table, its last row cut after sy. (A cut that leaves a valid value,
+    // `0.406268927145178` → `0.406268927145`, is harmless and not detectable.)
+    let csv = practice("mission.csv");
+    let whole = csv.trim_end();
+    let row = whole.lines().count();
+    let short: Vec<&str> = whole.lines().last().unwrap().split(',').take(13).collect();
+    let cut = format!(
+        "{}{}",
+        &whole[..whole.len() - whole.lines().last().unwrap().len()],
+        short.join(",")
+    );
+    let e = Mission::from_csv_str(&cut, "mission.csv").unwrap_err();
+    assert!(matches!(e.kind(), InputErrorKind::CutLine(_)), "{e}");
+    check(&e, "mission.csv", row, "sy");
+}
+
+#[test]
+fn velocity_that_disagrees_with_positions_is_refused() {
+    let (sc, aem, sun) = (
+        practice("spacecraft.oem"),
+        practice("target.aem"),
+        practice("sun.oem"),
+    );
+    let n = sc.trim_end().lines().count();
+    // The last line complete, but its Z_DOT 10⁵ too large (as a cut `e-06` → `e-0` would be
+    // with another exponent): the format looks fine, the velocity does not.
+    let bad = sc.replace("7.41341164672259e-06", "7.41341164672259e-01");
+    assert_ne!(bad, sc);
+    Oem::parse(&bad, Path::new("spacecraft.oem")).unwrap();
+    let e = practice_ccsds(&bad, &aem, &sun).unwrap_err();
+    implausible(
+        &e,
+        "velocity disagrees with the positions: Z_DOT = 7.413412e-1 km/s",
+    );
+    check(&e, "spacecraft.oem", n, "Z_DOT");
+    // A position 10³ off in the middle of a segment is caught next to it.
+    let line = 300;
+    let text_line = sc.lines().nth(line - 1).unwrap();
+    let mut t: Vec<String> = text_line.split_whitespace().map(String::from).collect();
+    t[2] = format!("{:e}", t[2].parse::<f64>().unwrap() * 1e3);
+    let bad = sc.replace(text_line, &t.join(" "));
+    let e = practice_ccsds(&bad, &aem, &sun).unwrap_err();
+    implausible(&e, "velocity disagrees with the positions");
+    assert!((line - 1..=line + 1).contains(&e.line()), "{e}");
+    // The option accepts it.
+    let (a, b, c) = parts(&bad, &aem, &sun);
+    Mission::from_ccsds_parts_with(&a, &b, &c, &lax()).unwrap();
+    // The Sun OEM is checked the same way.
+    let bad_sun = sun.replacen("-3.28779549735304e+01", "-3.28779549735304e+04", 1);
+    assert_ne!(bad_sun, sun);
+    let e = practice_ccsds(&sc, &aem, &bad_sun).unwrap_err();
+    implausible(&e, "X_DOT");
+    check(&e, "sun.oem", 18, "X_DOT");
+    // CSV: a row's vx 10⁵ too large, reported in the column's unit.
+    let csv = practice("mission.csv");
+    let row = 100;
+    let text_row = csv.lines().nth(row - 1).unwrap();
+    let mut f: Vec<String> = text_row.split(',').map(String::from).collect();
+    f[4] = format!("{:e}", f[4].parse::<f64>().unwrap() * 1e5);
+    let bad = csv.replace(text_row, &f.join(","));
+    let e = Mission::from_csv_str(&bad, "mission.csv").unwrap_err();
+    implausible(&e, "km/s");
+    check(&e, "mission.csv", row, "vx");
+}
+
+#[test]
+fn overflow_on_unit_conversion_names_file_line_and_field() {
+    // 1e306 km is finite, 1e309 m is not.
+    let t = OEM.replace(
+        "2.0 0.006 0.0 0.0 0.0001 0.0",
+        "2.0 1e306 0.0 0.0 0.0001 0.0",
+    );
+    let e = oem_err(&t);
+    assert_eq!(
+        e.kind(),
+        &InputErrorKind::ConversionOverflow {
+            text: "1e306".into(),
+            unit: "km".into()
+        }
+    );
+    check(&e, "mission.oem", 14, "Y");
+    assert!(e.to_string().contains("overflows"), "{e}");
+    let t = CSV
+        .replace("t,rx,", "t [h],rx,")
+        .replace("60,2000", "1e306,2000");
+    let e = csv_err(&t);
+    assert!(
+        matches!(e.kind(), InputErrorKind::ConversionOverflow { unit, .. } if unit == "h"),
+        "{e}"
+    );
+    check(&e, "mission.csv", 4, "t");
+    let t = CSV
+        .replace("t,rx,", "t,rx [km],")
+        .replace("60,2000", "60,1e306");
+    check(&csv_err(&t), "mission.csv", 4, "rx");
+}
+
+#[test]
+fn implausible_ranges_speeds_and_sun_are_refused_with_the_likely_cause() {
+    let (sc, aem, sun) = (
+        practice("spacecraft.oem"),
+        practice("target.aem"),
+        practice("sun.oem"),
+    );
+    let first = 17; // first data line of spacecraft.oem (and of sun.oem)
+    assert!(sc
+        .lines()
+        .nth(first - 1)
+        .unwrap()
+        .starts_with("2005-10-01T00:00:00"));
+    // An OEM in metres written as km: 1.9-4.1 km become 1,900-4,100 km.
+    let metres = scale_oem(&sc, 1e3);
+    let e = practice_ccsds(&metres, &aem, &sun).unwrap_err();
+    implausible(
+        &e,
+        "beyond the 1000.0000 km of proximity operations: positions in metres",
+    );
+    check(&e, "spacecraft.oem", first, "Y");
+    let (a, b, c) = parts(&metres, &aem, &sun);
+    Mission::from_ccsds_parts_with(&a, &b, &c, &lax()).unwrap();
+    // Far above any escape speed: 100 m/s at 2 km.
+    let fast = OEM
+        .replace("0.0001", "0.1")
+        .replace(" 0.006 ", " 6.0 ")
+        .replace(" 0.012 ", " 12.0 ")
+        .replace(" 0.018 ", " 18.0 ");
+    let far_sun = OEM
+        .replace("OBJECT_NAME = SC", "OBJECT_NAME = SUN")
+        .replace(" 2.0 ", " 1.5e8 ");
+    let e =
+        Mission::from_ccsds_str(&fast, "sc.oem", AEM, "t.aem", &far_sun, "sun.oem").unwrap_err();
+    implausible(&e, "times the");
+    check(&e, "sc.oem", 13, "Y_DOT");
+    // A Sun 1.5-4 km away: the spacecraft ephemeris given as the Sun's.
+    let e = practice_ccsds(&sc, &aem, &sc).unwrap_err();
+    implausible(
+        &e,
+        "outside 0.01-100 AU: a spacecraft ephemeris given as the Sun OEM",
+    );
+    check(&e, "sun.oem", first, "X");
+    // The two OEMs swapped: the file given as the spacecraft's is named.
+    let e = practice_ccsds(&sun, &aem, &sc).unwrap_err();
+    implausible(&e, "look swapped (--oem and --sun-oem)");
+    assert_eq!(e.file(), Path::new("spacecraft.oem"));
+}
+
+#[test]
+fn centre_must_be_the_aem_target_and_the_odd_file_is_named() {
+    let (sc, aem, sun) = (
+        practice("spacecraft.oem"),
+        practice("target.aem"),
+        practice("sun.oem"),
+    );
+    let earth = |t: &str| {
+        t.replace("CENTER_NAME = ITOKAWA", "CENTER_NAME = EARTH")
+            .replace(
+                "CENTER_NAME          = ITOKAWA",
+                "CENTER_NAME          = EARTH",
+            )
+    };
+    // All three centred on EARTH, the AEM still Itokawa's attitude: the AEM differs.
+    let e = practice_ccsds(&earth(&sc), &earth(&aem), &earth(&sun)).unwrap_err();
+    implausible(&e, "the AEM gives the attitude of ITOKAWA");
+    assert!(e.to_string().contains("centred on EARTH"), "{e}");
+    check(&e, "target.aem", 5, "OBJECT_NAME");
+    // One OEM differs: that one is named, whichever it is.
+    let e = practice_ccsds(&earth(&sc), &aem, &sun).unwrap_err();
+    assert!(matches!(e.kind(), InputErrorKind::Inconsistent(_)), "{e}");
+    check(&e, "spacecraft.oem", 5, "CENTER_NAME");
+    let e = practice_ccsds(&sc, &aem, &earth(&sun)).unwrap_err();
+    assert!(matches!(e.kind(), InputErrorKind::Inconsistent(_)), "{e}");
+    check(&e, "sun.oem", 5, "CENTER_NAME");
+    // The target may be named by the AEM's body frame instead of its OBJECT_NAME.
+    let by_frame = aem
+        .replace(
+            "OBJECT_NAME          = ITOKAWA",
+            "OBJECT_NAME          = SPIN_MODEL",
+        )
+        .replace(
+            "REF_FRAME_B          = SC_BODY_1",
+            "REF_FRAME_B          = ITOKAWA_FIXED",
+        );
+    assert_ne!(by_frame, aem);
+    practice_ccsds(&sc, &by_frame, &sun).unwrap();
+}
+
+#[test]
+fn byte_order_mark_is_accepted_and_invalid_utf8_located() {
+    let bom = |t: &str| format!("\u{feff}{t}");
+    Oem::parse(&bom(OEM), Path::new("x")).unwrap();
+    Aem::parse(&bom(AEM), Path::new("x")).unwrap();
+    assert_eq!(
+        Mission::from_csv_str(&bom(CSV), "x").unwrap(),
+        Mission::from_csv_str(CSV, "x").unwrap()
+    );
+    // Through a file, too.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bom.oem");
+    std::fs::write(&p, bom(OEM)).unwrap();
+    Oem::from_path(&p).unwrap();
+    // Invalid UTF-8 (a Latin-1 byte) on line 14.
+    let mut bytes = OEM.as_bytes().to_vec();
+    let at = OEM.find("2026-01-01T00:01:00").unwrap() + 5;
+    bytes.insert(at, 0xe9);
+    let e = mapper::input_error::text_from_bytes(&bytes, Path::new("mission.oem")).unwrap_err();
+    assert_eq!(
+        e.kind(),
+        &InputErrorKind::InvalidUtf8 {
+            offset: at,
+            byte: 0xe9
+        }
+    );
+    check(&e, "mission.oem", 14, "");
+    assert!(e.to_string().contains(&format!("byte offset {at}")), "{e}");
+    let p = dir.path().join("latin1.oem");
+    std::fs::write(&p, &bytes).unwrap();
+    let e = Oem::from_path(&p).unwrap_err();
+    assert_eq!(e.line(), 14, "{e}");
+    let p = dir.path().join("latin1.csv");
+    std::fs::write(&p, &bytes).unwrap();
+    assert_eq!(Mission::from_csv(&p).unwrap_err().line(), 14);
+}
+
+#[test]
+fn csv_lists_the_expected_columns_and_takes_unit_suffixed_names() {
+    let e = csv_err("t,rx,ry,rz,vx,vy,vz,qw_nt,qx_nt,qy_nt,qz_nt,sx,sy\n");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("missing column sz; expected columns: t (or epoch), rx, ry, rz, vx"),
+        "{msg}"
+    );
+    assert!(msg.contains("r_x_km"), "{msg}");
+    let e = csv_err("t,rx,ry,rz,vx,vy,vz,qw,qx_nt,qy_nt,qz_nt,sx,sy,sz\n");
+    assert!(
+        e.to_string().contains("CSV column `qw` (expected columns:"),
+        "{e}"
+    );
+    // The practice header's names, in metres and in km.
+    let reference = Mission::from_csv_str(CSV, "mission.csv").unwrap();
+    let m_names = CSV.replace(
+        "t,rx,ry,rz,vx,vy,vz,qw_nt,qx_nt,qy_nt,qz_nt,sx,sy,sz",
+        "t_s, r_x_m, r_y_m, r_z_m, v_x_ms, v_y_mps, v_z_ms, q_w, q_x, q_y, q_z, sun_x, sun_y, sun_z",
+    );
+    assert_eq!(
+        Mission::from_csv_str(&m_names, "mission.csv").unwrap(),
+        reference
+    );
+    let km = "# name: test
+T_S,R_X_KM,R_Y_KM,R_Z_KM,V_X_KMS,V_Y_KMS,V_Z_KMS,Q_W,Q_X,Q_Y,Q_Z,SUN_X,SUN_Y,SUN_Z
+0,2,0,0,0,0.0001,0,1,0,0,0,1,0,0
+1,2,0.006,0,0,0.0001,0,1,0,0,0,1,0,0
+";
+    let m = Mission::from_csv_str(&km.replace("\n1,", "\n60,"), "mission.csv").unwrap();
+    for (a, b) in m.samples.iter().zip(&reference.samples) {
+        assert!((a.r_n - b.r_n).norm() < 1e-9 && (a.v_n - b.v_n).norm() < 1e-12);
+    }
+    // A suffix and an annotation that disagree, and an unknown suffix.
+    let t = m_names.replace("r_x_m,", "r_x_m [km],");
+    let e = csv_err(&t);
+    assert!(matches!(e.kind(), InputErrorKind::UnknownUnit(_)), "{e}");
+    check(&e, "mission.csv", 2, "rx");
+    let t = m_names.replace("r_x_m,", "r_x_furlong,");
+    assert!(matches!(
+        csv_err(&t).kind(),
+        InputErrorKind::UnknownKeyword(_)
+    ));
 }
