@@ -2,6 +2,8 @@
 //!
 //! One test binary (ripgrep's layout): each module covers one capability.
 
+/// map on mission files wrong in meaning: exit 2, file:line:field, no plan.
+mod cli_bad_mission;
 /// fk / ik JSON lines.
 mod cli_kin;
 /// map, verify, inspect, facility, export-mission, report; exit codes.
