@@ -22,6 +22,18 @@
 //! | `qw_nc qx_nc qy_nc qz_nc` | optional (all four or none): spacecraft attitude `R_N/C` | – |
 //!
 //! A unit annotation follows the name in brackets, e.g. `rx [km]`; unknown units are refused.
+//! Names of the form `<quantity>_<axis>[_<unit>]` are accepted too: `t_s` (`t_min`, `t_h`),
+//! `r_x_km` (`r_x_m`), `v_x_kms` (`v_x_ms`, `v_x_mps`, `v_x_kmps`), `q_w q_x q_y q_z` (the
+//! target attitude, = `qw_nt …`), `sun_x sun_y sun_z` (= `sx sy sz`), as in
+//! `t_s, r_x_km, r_y_km, r_z_km, v_x_kms, v_y_kms, v_z_kms, q_w, q_x, q_y, q_z, sun_x, sun_y,
+//! sun_z`. A missing or unknown column is refused with the list of expected columns.
+//! A leading UTF-8 byte-order mark is ignored. When the file does not end with a newline, its
+//! last row is refused as cut if it has fewer values than the header, if its last value does
+//! not parse, or if that value has lost the exponent the same column has on the previous row
+//! (or has fewer exponent digits); a complete last row without newline is read.
+//! After reading, the checks of [`crate::plausibility`] run (velocity against the differenced
+//! positions over the whole table, range, speed) unless
+//! [`ReadOptions::allow_implausible`].
 //! Quaternions and the Sun vector must be unit within
 //! [`crate::input_error::QUATERNION_NORM_TOLERANCE`] / [`crate::input_error::UNIT_VECTOR_TOLERANCE`]
 //! and are renormalised. Times must increase strictly. Unknown columns are refused (a typo
@@ -458,7 +470,7 @@ fn check_plausible(
     let v: Vec<Vector3<f64>> = samples.iter().map(|s| s.v_n).collect();
     if let Some(m) = crate::plausibility::velocity_mismatch(&t, &r, &v) {
         let window: Vec<String> = m.window.iter().map(|&k| lines[k].to_string()).collect();
-        return Err(crate::mission::velocity_error(
+        return Err(crate::plausibility::velocity_error(
             file,
             lines[m.index],
             ["vx", "vy", "vz"][m.component],

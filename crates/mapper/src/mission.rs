@@ -46,68 +46,6 @@ use crate::plausibility::{self as plaus, AU_M};
 const OEM_VEL_FIELDS: [&str; 3] = ["X_DOT", "Y_DOT", "Z_DOT"];
 const KM_S: (&str, f64) = ("km/s", 1e3);
 
-/// The first velocity of an OEM's segments that disagrees with its positions
-/// ([`plaus::velocity_mismatch`], segment by segment), as an error.
-fn oem_velocity_check(oem: &Oem) -> Result<()> {
-    for seg in &oem.segments {
-        let e0 = match seg.states.first() {
-            Some(s) => s.epoch,
-            None => continue,
-        };
-        let t: Vec<f64> = seg
-            .states
-            .iter()
-            .map(|s| (s.epoch - e0).to_seconds())
-            .collect();
-        let r: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.r).collect();
-        let v: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.v).collect();
-        if let Some(m) = plaus::velocity_mismatch(&t, &r, &v) {
-            let lines: Vec<String> = m
-                .window
-                .iter()
-                .map(|&k| seg.states[k].line.to_string())
-                .collect();
-            return Err(velocity_error(
-                oem.source.as_path(),
-                seg.states[m.index].line,
-                OEM_VEL_FIELDS[m.component],
-                &m,
-                &lines.join(", "),
-                KM_S,
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The error for a [`plaus::VelocityMismatch`] at `line` of `file` (`window_lines`: the lines
-/// whose positions were differenced; `unit`: the unit to print).
-pub(crate) fn velocity_error(
-    file: &Path,
-    line: usize,
-    field: &'static str,
-    m: &plaus::VelocityMismatch,
-    window_lines: &str,
-    unit: (&str, f64),
-) -> InputError {
-    let c = m.component;
-    InputError::new(
-        file,
-        line,
-        field,
-        InputErrorKind::Implausible(format!(
-            "velocity disagrees with the positions: {field} = {}, the positions on lines \
-             {window_lines} give {}; the velocity differs by {}, more than the {} that \
-             curvature and rounding allow: a value cut short or in the wrong unit on this line \
-             or a neighbouring one?",
-            plaus::in_unit(m.given[c], unit),
-            plaus::in_unit(m.from_positions[c], unit),
-            plaus::in_unit((m.given - m.from_positions).norm(), unit),
-            plaus::in_unit(m.allowed, unit),
-        )),
-    )
-}
-
 /// The OEMs' `CENTER_NAME`s against the AEM's target (see [`crate::plausibility`]); when two
 /// of the three agree, the third file is named. `a_is_n[k]`: the AEM segment `k`'s frame A is
 /// {N} (so frame B is the body frame).
@@ -245,8 +183,8 @@ fn check_plausible(spacecraft: &Oem, sun: &Oem) -> Result<()> {
             ));
         }
     }
-    oem_velocity_check(spacecraft)?;
-    oem_velocity_check(sun)?;
+    plaus::check_oem_velocities(spacecraft)?;
+    plaus::check_oem_velocities(sun)?;
     for seg in &spacecraft.segments {
         let r: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.r).collect();
         let v: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.v).collect();
@@ -307,6 +245,11 @@ impl Mission {
     ///   model (MET, MRT, …) must then be the same in all three files.
     /// - `t = 0` at the first spacecraft record; [`Mission::epoch0`] records it with the
     ///   spacecraft OEM's time system. The spin axis in {T} is body +z.
+    /// - The OEMs' `CENTER_NAME` must name the AEM's object (see [`crate::plausibility`]);
+    ///   when two of the three files agree, the third is named in the error. The checks of
+    ///   [`crate::plausibility`] run on both OEMs (velocity against positions segment by
+    ///   segment, range, speed, Sun distance, swapped files); [`Mission::from_ccsds_with`] with
+    ///   [`ReadOptions::allow_implausible`] skips them.
     pub fn from_ccsds(spacecraft_oem: &Path, target_aem: &Path, sun_oem: &Path) -> Result<Mission> {
         let sc = Oem::from_path(spacecraft_oem)?;
         let att = Aem::from_path(target_aem)?;

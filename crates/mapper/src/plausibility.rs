@@ -32,9 +32,16 @@
 //!   named `SUN`) together with a Sun OEM at spacecraft-like distances is reported as swapped.
 //! - **Target** (CCSDS): the OEMs' `CENTER_NAME` must name the AEM's object (its `OBJECT_NAME`,
 //!   `OBJECT_ID` or body frame, compared case-insensitively by name parts such as `ITOKAWA` in
-//!   `ITOKAWA_FIXED`); when only two of the three agree the third file is named.
+//!   `ITOKAWA_FIXED`); when only two of the three agree the third file is named. Two OEMs
+//!   with different centres are always refused; OEMs that agree on a centre the AEM does not
+//!   name are refused unless [`ReadOptions::allow_implausible`].
+
+use std::path::Path;
 
 use nalgebra::Vector3;
+
+use crate::ccsds::Oem;
+use crate::input_error::{InputError, InputErrorKind, Result};
 
 /// The astronomical unit, m.
 pub const AU_M: f64 = 1.495_978_707e11;
@@ -81,27 +88,20 @@ pub(crate) struct VelocityMismatch {
     pub(crate) window: Vec<usize>,
 }
 
-/// Derivative weights at `t[at]` of the Lagrange polynomial through the nodes `idx`.
-fn derivative_weights(t: &[f64], idx: &[usize], at: usize) -> Vec<f64> {
-    let x = t[at];
-    idx.iter()
-        .map(|&k| {
+/// Derivative weights at `x` of the Lagrange polynomial through the nodes `t`.
+fn derivative_weights(t: &[f64], x: f64) -> Vec<f64> {
+    let n = t.len();
+    (0..n)
+        .map(|k| {
             let mut denom = 1.0;
-            for &l in idx {
-                if l != k {
-                    denom *= t[k] - t[l];
-                }
+            for l in (0..n).filter(|&l| l != k) {
+                denom *= t[k] - t[l];
             }
             let mut num = 0.0;
-            for &m in idx {
-                if m == k {
-                    continue;
-                }
+            for m in (0..n).filter(|&m| m != k) {
                 let mut p = 1.0;
-                for &l in idx {
-                    if l != k && l != m {
-                        p *= x - t[l];
-                    }
+                for l in (0..n).filter(|&l| l != k && l != m) {
+                    p *= x - t[l];
                 }
                 num += p;
             }
@@ -133,8 +133,8 @@ pub(crate) fn velocity_mismatch(
             vec![i - 1, i, i + 1]
         };
         // Times relative to the record under test, for accuracy.
-        let rel: Vec<f64> = t.iter().map(|x| x - t[i]).collect();
-        let w = derivative_weights(&rel, &window, i);
+        let rel: Vec<f64> = window.iter().map(|&k| t[k] - t[i]).collect();
+        let w = derivative_weights(&rel, 0.0);
         let d: Vector3<f64> = window.iter().zip(&w).map(|(&k, &wk)| r[k] * wk).sum();
         let r_max = window.iter().map(|&k| r[k].norm()).fold(0.0, f64::max);
         let rounding = 3.0 * (1e-6 * r_max + 1e-3) * w.iter().map(|x| x.abs()).sum::<f64>();
@@ -160,6 +160,69 @@ pub(crate) fn velocity_mismatch(
         }
     }
     None
+}
+
+/// Checks every velocity of an OEM against its positions, segment by segment (rule in the
+/// module doc); the first disagreement is an [`InputErrorKind::Implausible`] naming the line
+/// and the velocity field.
+pub fn check_oem_velocities(oem: &Oem) -> Result<()> {
+    const FIELDS: [&str; 3] = ["X_DOT", "Y_DOT", "Z_DOT"];
+    for seg in &oem.segments {
+        let Some(e0) = seg.states.first().map(|s| s.epoch) else {
+            continue;
+        };
+        let t: Vec<f64> = seg
+            .states
+            .iter()
+            .map(|s| (s.epoch - e0).to_seconds())
+            .collect();
+        let r: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.r).collect();
+        let v: Vec<Vector3<f64>> = seg.states.iter().map(|s| s.v).collect();
+        if let Some(m) = velocity_mismatch(&t, &r, &v) {
+            let lines: Vec<String> = m
+                .window
+                .iter()
+                .map(|&k| seg.states[k].line.to_string())
+                .collect();
+            return Err(velocity_error(
+                oem.source.as_path(),
+                seg.states[m.index].line,
+                FIELDS[m.component],
+                &m,
+                &lines.join(", "),
+                ("km/s", 1e3),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The error for a [`VelocityMismatch`] at `line` of `file` (`window_lines`: the lines whose
+/// positions were differenced; `unit`: the unit to print, `(name, factor to SI)`).
+pub(crate) fn velocity_error(
+    file: &Path,
+    line: usize,
+    field: &'static str,
+    m: &VelocityMismatch,
+    window_lines: &str,
+    unit: (&str, f64),
+) -> InputError {
+    let c = m.component;
+    InputError::new(
+        file,
+        line,
+        field,
+        InputErrorKind::Implausible(format!(
+            "velocity disagrees with the positions: {field} = {}, the positions on lines \
+             {window_lines} give {}; the velocity differs by {}, more than the {} that \
+             curvature and rounding allow: a value cut short or in the wrong unit on this line \
+             or a neighbouring one?",
+            in_unit(m.given[c], unit),
+            in_unit(m.from_positions[c], unit),
+            in_unit((m.given - m.from_positions).norm(), unit),
+            in_unit(m.allowed, unit),
+        )),
+    )
 }
 
 /// A distance for a message: m, km or AU.

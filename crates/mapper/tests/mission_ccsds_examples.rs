@@ -57,6 +57,23 @@ fn valid_examples_accepted_or_clearly_refused() {
                         assert!(w[1].epoch > w[0].epoch);
                     }
                 }
+                // Real ephemerides pass the velocity-against-positions check.
+                // Real ephemerides pass the velocity-against-positions check. The CCSDS
+                // Blue Book's Mars Global Surveyor sample (reused by several examples) has
+                // made-up states: X falls 6.2 km in the first minute while X_DOT = +4.7 km/s.
+                let text = std::fs::read_to_string(&p).unwrap();
+                let tokens: Vec<&str> = text.split_whitespace().collect();
+                let made_up = tokens
+                    .windows(4)
+                    .any(|w| w == ["2789.619", "-280.045", "-1746.755", "4.73372"]);
+                match mapper::plausibility::check_oem_velocities(&o) {
+                    Ok(()) => assert!(!made_up, "{}: made-up states accepted", p.display()),
+                    Err(e) => {
+                        assert!(made_up, "real example refused: {e}");
+                        assert!(matches!(e.kind(), InputErrorKind::Implausible(_)), "{e}");
+                        assert_eq!(e.field(), "X_DOT", "{e}");
+                    }
+                }
                 eprintln!("accepted {}: {} segments", p.display(), o.segments.len());
             }
             Ok(Parsed::Aem(a)) => {

@@ -15,7 +15,16 @@
 //! - Lines longer than [`crate::input_error::MAX_LINE_BYTES`] are refused.
 //! - OEM data are km and km/s (and km/s² for the optional accelerations); a data value may be
 //!   followed by a unit annotation in brackets (`[km]`, `[m]`, `[km/s]`, `[m/s]`, …), any other
-//!   unit is refused. Everything is converted to SI on reading.
+//!   unit is refused. Everything is converted to SI on reading; a value that overflows in
+//!   the conversion is refused ([`InputErrorKind::ConversionOverflow`]).
+//! - A leading UTF-8 byte-order mark is ignored; a file that is not UTF-8 is refused with the
+//!   line and byte offset of the first invalid byte ([`InputErrorKind::InvalidUtf8`]).
+//! - A file that does not end with a newline may have been cut inside its last line: an OEM
+//!   data line there is refused ([`InputErrorKind::CutLine`]) if it has too few values, if its
+//!   last value does not parse, or if that value has lost the exponent the same column has on
+//!   the previous data line (or has fewer exponent digits). A complete last line is read; a
+//!   cut that leaves a well-formed number is caught by the velocity check of
+//!   [`crate::plausibility`] when the mission is assembled.
 //!
 //! Epochs are [`hifitime::Epoch`]s in the file's `TIME_SYSTEM` (see [`kvn`] for the forms).
 

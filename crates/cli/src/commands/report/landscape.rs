@@ -355,15 +355,27 @@ fn mission_of(p: &Plan, plan_dir: Option<&Path>) -> anyhow::Result<Mission> {
         }
         return Ok(m.clone());
     }
+    // The recorded inputs were accepted by `map` (perhaps with --allow-implausible) and are
+    // unchanged since (hashes checked): the plausibility checks are not repeated.
+    let accepted = mapper::mission::ReadOptions {
+        allow_implausible: true,
+    };
     if p.run.contains_key("input.csv.name") {
         let (name, text) = read_recorded(p, "csv", plan_dir)?;
-        return Ok(Mission::from_csv_str(&text, &name)?);
+        return Ok(mapper::csv_mission::parse_with(
+            &text,
+            Path::new(&name),
+            &accepted,
+        )?);
     }
     if p.run.contains_key("input.oem.name") {
         let (on, ot) = read_recorded(p, "oem", plan_dir)?;
         let (an, at) = read_recorded(p, "aem", plan_dir)?;
         let (sn, st) = read_recorded(p, "sun_oem", plan_dir)?;
-        return Ok(Mission::from_ccsds_str(&ot, &on, &at, &an, &st, &sn)?);
+        let sc = mapper::ccsds::Oem::parse(&ot, Path::new(&on))?;
+        let att = mapper::ccsds::Aem::parse(&at, Path::new(&an))?;
+        let sun = mapper::ccsds::Oem::parse(&st, Path::new(&sn))?;
+        return Ok(Mission::from_ccsds_parts_with(&sc, &att, &sun, &accepted)?);
     }
     bail!("the plan records no mission input (embedded, csv or oem)")
 }
