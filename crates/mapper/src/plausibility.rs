@@ -145,7 +145,12 @@ pub(crate) fn velocity_mismatch(
             0.5 * d.norm() + (v[others[0]] - v[others[1]]).norm() + rounding
         };
         let diff = v[i] - d;
-        if !(diff.norm() <= allowed) {
+        // (A NaN difference fails too.)
+        let within = matches!(
+            diff.norm().partial_cmp(&allowed),
+            Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+        );
+        if !within {
             let component = (0..3)
                 .max_by(|&a, &b| diff[a].abs().total_cmp(&diff[b].abs()))
                 .unwrap_or(0);
