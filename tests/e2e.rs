@@ -2,6 +2,8 @@
 //!
 //! One test binary (ripgrep's layout): each module covers one capability.
 
+/// map on mission files wrong in meaning: exit 2, file:line:field, no plan.
+mod cli_bad_mission;
 /// Guards: no input, link or device replaced; signals; size limits; flag ranges; bounded work.
 mod cli_guards;
 /// fk / ik JSON lines.

@@ -5,9 +5,10 @@
 use crate::cli::MapArgs;
 use crate::files::{self, Inputs};
 use anyhow::{bail, Context};
+use mapper::ccsds::{Aem, Oem};
 use mapper::facility::Facility;
 use mapper::legs::SolveSettings;
-use mapper::mission::Mission;
+use mapper::mission::{Mission, ReadOptions};
 use mapper::plan::InputRecord;
 use mapper::preprocess::{Settings, TimeScale};
 use std::path::Path;
@@ -88,14 +89,20 @@ impl MapConfig {
     pub(crate) fn from_args(args: &MapArgs) -> anyhow::Result<Self> {
         let mut inputs = Vec::new();
         let mut files = Inputs::default();
+        let read_options = ReadOptions {
+            allow_implausible: args.allow_implausible,
+        };
         let mission = if let Some(csv) = &args.csv {
             let c = read_input("csv", "--csv", csv, &mut inputs, &mut files)?;
-            Mission::from_csv_str(c.text()?, &c.name)?
+            mapper::csv_mission::parse_with(c.text()?, Path::new(&c.name), &read_options)?
         } else if let (Some(oem), Some(aem), Some(sun)) = (&args.oem, &args.aem, &args.sun_oem) {
             let o = read_input("oem", "--oem", oem, &mut inputs, &mut files)?;
             let a = read_input("aem", "--aem", aem, &mut inputs, &mut files)?;
             let s = read_input("sun_oem", "--sun-oem", sun, &mut inputs, &mut files)?;
-            Mission::from_ccsds_str(o.text()?, &o.name, a.text()?, &a.name, s.text()?, &s.name)?
+            let sc = Oem::parse(o.text()?, Path::new(&o.name))?;
+            let att = Aem::parse(a.text()?, Path::new(&a.name))?;
+            let sun = Oem::parse(s.text()?, Path::new(&s.name))?;
+            Mission::from_ccsds_parts_with(&sc, &att, &sun, &read_options)?
         } else {
             let m = mapper::itokawa::mission().clone();
             let text = mapper::export::csv(&m);

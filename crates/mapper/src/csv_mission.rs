@@ -23,6 +23,18 @@
 //! | `wx_nt wy_nt wz_nt` | optional (all three or none): angular velocity of {T} relative to {N}, in {N} (ᴺω_T/N, `Ṙ_N/T = [ω]× R_N/T`); without them the pre-processing differentiates the attitudes | rad/s (`[rad/s]`, `[deg/s]`) |
 //!
 //! A unit annotation follows the name in brackets, e.g. `rx [km]`; unknown units are refused.
+//! Names of the form `<quantity>_<axis>[_<unit>]` are accepted too: `t_s` (`t_min`, `t_h`),
+//! `r_x_km` (`r_x_m`), `v_x_kms` (`v_x_ms`, `v_x_mps`, `v_x_kmps`), `q_w q_x q_y q_z` (the
+//! target attitude, = `qw_nt …`), `sun_x sun_y sun_z` (= `sx sy sz`), as in
+//! `t_s, r_x_km, r_y_km, r_z_km, v_x_kms, v_y_kms, v_z_kms, q_w, q_x, q_y, q_z, sun_x, sun_y,
+//! sun_z`. A missing or unknown column is refused with the list of expected columns.
+//! A leading UTF-8 byte-order mark is ignored. When the file does not end with a newline, its
+//! last row is refused as cut if it has fewer values than the header, if its last value does
+//! not parse, or if that value has lost the exponent the same column has on the previous row
+//! (or has fewer exponent digits); a complete last row without newline is read.
+//! After reading, the checks of [`crate::plausibility`] run (velocity against the differenced
+//! positions over the whole table, range, speed) unless
+//! [`ReadOptions::allow_implausible`].
 //! Quaternions and the Sun vector must be unit within
 //! [`crate::input_error::QUATERNION_NORM_TOLERANCE`] / [`crate::input_error::UNIT_VECTOR_TOLERANCE`]
 //! and are renormalised. Times must increase strictly. Unknown columns are refused (a typo
@@ -37,7 +49,7 @@ use crate::input_error::{
     InputError, InputErrorKind, Result, MAX_LINE_BYTES, QUATERNION_NORM_TOLERANCE,
     UNIT_VECTOR_TOLERANCE,
 };
-use crate::mission::{Mission, MissionSample};
+use crate::mission::{Mission, MissionSample, ReadOptions};
 
 /// Column names, in the order [`crate::export::csv`] writes them (it writes the first 14 or
 /// 18; the target's rates `wx_nt wy_nt wz_nt` are read, not written).
@@ -52,14 +64,95 @@ const V_UNITS: &[(&str, f64)] = &[("m/s", 1.0), ("km/s", 1e3)];
 const NO_UNITS: &[(&str, f64)] = &[("", 1.0), ("-", 1.0)];
 const W_UNITS: &[(&str, f64)] = &[("rad/s", 1.0), ("deg/s", std::f64::consts::PI / 180.0)];
 
+/// The header names accepted for a column besides its own: `<quantity>_<axis>[_<unit>]`
+/// as in `t_s, r_x_km, v_x_kms, q_w, q_x, sun_x` (unit suffixes `s min h`, `m km`,
+/// `ms mps kms kmps`). Returns the column and the unit the suffix gives.
+fn column_alias(lower: &str) -> Option<(&'static str, Option<&'static str>)> {
+    let (base, unit) = match lower.rsplit_once('_') {
+        Some((b, u)) if !matches!(u, "w" | "x" | "y" | "z" | "nt" | "nc") => (b, Some(u)),
+        _ => (lower, None),
+    };
+    let axis = |a: &str, names: [&'static str; 3]| match a {
+        "x" => Some(names[0]),
+        "y" => Some(names[1]),
+        "z" => Some(names[2]),
+        _ => None,
+    };
+    let (col, allowed): (&'static str, &[(&str, &'static str)]) = match base.split_once('_') {
+        None if base == "t" => ("t", &[("s", "s"), ("min", "min"), ("h", "h")]),
+        Some(("r", a)) => (axis(a, ["rx", "ry", "rz"])?, &[("m", "m"), ("km", "km")]),
+        Some(("v", a)) => (
+            axis(a, ["vx", "vy", "vz"])?,
+            &[
+                ("ms", "m/s"),
+                ("mps", "m/s"),
+                ("kms", "km/s"),
+                ("kmps", "km/s"),
+            ],
+        ),
+        Some(("q", a)) if unit.is_none() => (
+            match a {
+                "w" => "qw_nt",
+                _ => axis(a, ["qx_nt", "qy_nt", "qz_nt"])?,
+            },
+            &[],
+        ),
+        Some(("sun", a)) if unit.is_none() => (axis(a, ["sx", "sy", "sz"])?, &[]),
+        _ => return None,
+    };
+    match unit {
+        None => Some((col, None)),
+        Some(u) => allowed
+            .iter()
+            .find(|(suffix, _)| *suffix == u)
+            .map(|(_, unit)| (col, Some(*unit))),
+    }
+}
+
+/// The expected header, for error messages.
+pub(crate) fn expected_columns() -> String {
+    format!(
+        "expected columns: t (or epoch), {}; optional: {} (aliases such as t_s, r_x_km, \
+         v_x_kms, q_w..q_z, sun_x..sun_z are accepted)",
+        COLUMNS[1..14].join(", "),
+        COLUMNS[14..].join(", ")
+    )
+}
+
+/// The unit name of a factor among a column's units, for messages.
+fn unit_name(column: &str, factor: f64) -> &'static str {
+    let units = match column {
+        "t" => T_UNITS,
+        "rx" | "ry" | "rz" => R_UNITS,
+        "vx" | "vy" | "vz" => V_UNITS,
+        _ => NO_UNITS,
+    };
+    units.iter().find(|u| u.1 == factor).map_or("", |u| u.0)
+}
+
 /// Reads a mission CSV file (layout in the module doc).
 pub fn from_path(path: &Path) -> Result<Mission> {
+    from_path_with(path, &ReadOptions::default())
+}
+
+/// [`from_path`] with reader options.
+pub fn from_path_with(path: &Path, options: &ReadOptions) -> Result<Mission> {
     let text = crate::input_error::read_text(path)?;
-    parse(&text, path)
+    parse_with(&text, path, options)
 }
 
 /// Parses mission CSV text; `source` names it in errors.
 pub fn parse(text: &str, source: &Path) -> Result<Mission> {
+    parse_with(text, source, &ReadOptions::default())
+}
+
+/// [`parse`] with reader options: unless [`ReadOptions::allow_implausible`], the checks of
+/// [`crate::plausibility`] (velocity against positions over the whole table, range, speed)
+/// run on the samples.
+pub fn parse_with(text: &str, source: &Path, options: &ReadOptions) -> Result<Mission> {
+    let text = crate::input_error::strip_bom(text);
+    let cut_line = kvn::unterminated_last_line(text);
+    let mut prev_last_field: Option<&str> = None;
     let file = source;
     let err = |line: usize, field: &'static str, kind: InputErrorKind| {
         InputError::new(file, line, field, kind)
@@ -132,20 +225,34 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                     _ => (*f, None),
                 };
                 let lower = n.to_ascii_lowercase();
+                let mut unit = unit;
                 let stat: &'static str = if lower == "epoch" {
                     "epoch"
-                } else {
-                    COLUMNS
-                        .iter()
-                        .copied()
-                        .find(|c| *c == lower)
-                        .ok_or_else(|| {
-                            err(
+                } else if let Some(c) = COLUMNS.iter().copied().find(|c| *c == lower) {
+                    c
+                } else if let Some((c, u)) = column_alias(&lower) {
+                    if let (Some(a), Some(b)) = (unit, u) {
+                        if !a.eq_ignore_ascii_case(b) {
+                            return Err(err(
                                 no,
-                                "",
-                                InputErrorKind::UnknownKeyword(format!("CSV column `{n}`")),
-                            )
-                        })?
+                                c,
+                                InputErrorKind::UnknownUnit(format!(
+                                    "{a} (column `{n}` already says {b})"
+                                )),
+                            ));
+                        }
+                    }
+                    unit = unit.or(u);
+                    c
+                } else {
+                    return Err(err(
+                        no,
+                        "",
+                        InputErrorKind::UnknownKeyword(format!(
+                            "CSV column `{n}` ({})",
+                            expected_columns()
+                        )),
+                    ));
                 };
                 if c.iter().any(|x| x.0 == stat) {
                     return Err(err(no, stat, InputErrorKind::DuplicateKeyword(stat.into())));
@@ -229,6 +336,26 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
             cols = Some(c);
             continue;
         };
+        if cut_line == Some(no) {
+            // The file ends inside this row: refuse it if it is demonstrably cut.
+            let last = fields.last().copied().unwrap_or("");
+            let reason = if fields.len() != cols.len() {
+                Some(format!(
+                    "expected {} values (header), found {}",
+                    cols.len(),
+                    fields.len()
+                ))
+            } else if let Err(k) = kvn::number(last) {
+                Some(k.to_string())
+            } else {
+                prev_last_field.and_then(|p| kvn::looks_cut(last, p))
+            };
+            if let Some(reason) = reason {
+                let field = cols.get(fields.len().saturating_sub(1)).map_or("", |c| c.0);
+                return Err(err(no, field, InputErrorKind::CutLine(reason)));
+            }
+        }
+        prev_last_field = fields.last().copied();
         if fields.len() != cols.len() {
             return Err(err(
                 no,
@@ -261,6 +388,16 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
                 continue;
             }
             let x = kvn::number(f).map_err(|k| err(no, cname, k))? * factor;
+            if !x.is_finite() {
+                return Err(err(
+                    no,
+                    cname,
+                    InputErrorKind::ConversionOverflow {
+                        text: kvn::truncate(f),
+                        unit: unit_name(cname, *factor).to_string(),
+                    },
+                ));
+            }
             let idx = COLUMNS.iter().position(|c| c == cname).unwrap_or(0);
             val[idx] = x;
             if (14..18).contains(&idx) {
@@ -326,6 +463,9 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
     if samples.is_empty() {
         return Err(err(0, "", InputErrorKind::Empty));
     }
+    if !options.allow_implausible {
+        check_plausible(&samples, &lines_of, cols.as_deref().unwrap_or(&[]), file)?;
+    }
     let epoch0 = match (epoch0, first_epoch) {
         (Some(e), _) => e,
         (None, Some(e)) => {
@@ -342,10 +482,56 @@ pub fn parse(text: &str, source: &Path) -> Result<Mission> {
     })
 }
 
+/// The plausibility checks of [`crate::plausibility`] on CSV samples (`lines`: their line
+/// numbers; `cols`: the header's columns and SI factors, for the units in messages).
+fn check_plausible(
+    samples: &[MissionSample],
+    lines: &[usize],
+    cols: &[(&'static str, f64)],
+    file: &Path,
+) -> Result<()> {
+    let v_factor = cols.iter().find(|c| c.0 == "vx").map_or(1.0, |c| c.1);
+    let v_unit = (unit_name("vx", v_factor), v_factor);
+    let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let r: Vec<Vector3<f64>> = samples.iter().map(|s| s.r_n).collect();
+    let v: Vec<Vector3<f64>> = samples.iter().map(|s| s.v_n).collect();
+    if let Some(m) = crate::plausibility::velocity_mismatch(&t, &r, &v) {
+        let window: Vec<String> = m.window.iter().map(|&k| lines[k].to_string()).collect();
+        return Err(crate::plausibility::velocity_error(
+            file,
+            lines[m.index],
+            ["vx", "vy", "vz"][m.component],
+            &m,
+            &window.join(", "),
+            v_unit,
+        ));
+    }
+    if let Some((i, is_speed, msg)) = crate::plausibility::range_or_speed(&r, &v, v_unit) {
+        let c = if is_speed { v[i].iamax() } else { r[i].iamax() };
+        let field = if is_speed {
+            ["vx", "vy", "vz"][c]
+        } else {
+            ["rx", "ry", "rz"][c]
+        };
+        return Err(InputError::new(
+            file,
+            lines[i],
+            field,
+            InputErrorKind::Implausible(msg),
+        ));
+    }
+    Ok(())
+}
+
 impl Mission {
     /// Reads a mission from the CSV layout of [`crate::csv_mission`].
     pub fn from_csv(path: &Path) -> Result<Mission> {
         from_path(path)
+    }
+
+    /// [`Mission::from_csv`] with reader options.
+    pub fn from_csv_with(path: &Path, options: &ReadOptions) -> Result<Mission> {
+        from_path_with(path, options)
     }
 
     /// [`Mission::from_csv`] on text; `source_name` names it in errors.
