@@ -69,16 +69,13 @@ pub(crate) struct Input {
 }
 
 impl Input {
-    /// The bytes as UTF-8 text, or an error naming the file and the line of the first bad byte.
+    /// The bytes as UTF-8 text (a leading byte-order mark removed), or an error naming the
+    /// file, the line and the byte offset of the first bad byte.
     pub(crate) fn text(&self) -> anyhow::Result<&str> {
-        std::str::from_utf8(&self.bytes).map_err(|e| {
-            let at = e.valid_up_to();
-            let line = 1 + self.bytes[..at].iter().filter(|&&b| b == b'\n').count();
-            anyhow::anyhow!(
-                "{}:{line}: not UTF-8 text (invalid byte at offset {at})",
-                self.name
-            )
-        })
+        Ok(mapper::input_error::text_from_bytes(
+            &self.bytes,
+            std::path::Path::new(&self.name),
+        )?)
     }
 }
 

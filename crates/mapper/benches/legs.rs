@@ -1,6 +1,9 @@
 //! The embedded mission (all 12 legs, downsampled, rescue starts and slicer on) on 1 and 2
 //! threads: criterion medians of the whole mission, after one printed run of each that
-//! lists every piece and checks that both thread counts give bit-identical solutions.
+//! lists every piece and checks that both thread counts give bit-identical solutions; and
+//! the continuous-time check of the accepted pieces alone (`legs/certify_check_1_thread`:
+//! `check_motion` at 250 Hz on every piece, the part of the solve `Certify` adds), whose
+//! median over `whole_mission_1_thread`'s is the check's share of the solve.
 //!
 //! Run: `cargo bench -p raffaello-mapper --bench legs -- --warm-up-time 1 --measurement-time 3`.
 
@@ -8,7 +11,8 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mapper::facility::Facility;
-use mapper::legs::{solve, LegStatus, SolveSettings};
+use mapper::constraints::{check_motion, CollisionModel, Constraints};
+use mapper::legs::{solve, timed_states, LegStatus, SolveSettings};
 
 fn benches(c: &mut Criterion) {
     let f = Facility::raffaello();
@@ -67,6 +71,26 @@ fn benches(c: &mut Criterion) {
             b.iter(|| black_box(solve(&f, &legs, s, None)))
         });
     }
+    let checks: Vec<_> = out
+        .iter()
+        .filter(|o| o.motion.is_some())
+        .map(|o| {
+            let h = o.leg.hemisphere;
+            let robots = [f.robot(0, h), f.robot(1, h)];
+            let c = Constraints::new(&f, &robots, CollisionModel::default()).unwrap();
+            (robots, c, timed_states(&o.eval))
+        })
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    g.bench_function("certify_check_1_thread", |b| {
+        b.iter(|| {
+            pool.install(|| {
+                for (robots, c, states) in &checks {
+                    black_box(check_motion(c, robots, states, 250.0).unwrap());
+                }
+            })
+        })
+    });
     g.finish();
 }
 
