@@ -16,7 +16,7 @@ use std::path::Path;
 pub(crate) struct MapConfig {
     /// The mission.
     pub(crate) mission: Mission,
-    /// The facility (mock-up scale set to the length scale).
+    /// The facility (mock-up scale set to the length scale; its mount follows it).
     pub(crate) facility: Facility,
     /// Pre-processing settings.
     pub(crate) pre: Settings,
@@ -83,7 +83,7 @@ impl MapConfig {
                 if (s.0 - facility.mockup.delta_l).abs() > 1e-12 * s.0 {
                     tracing::info!(
                         "length scale {} differs from the facility mock-up's {}: the mock-up is \
-                         taken at the requested scale",
+                         taken at the requested scale, seated on its support (the mount follows)",
                         s.0,
                         facility.mockup.delta_l
                     );

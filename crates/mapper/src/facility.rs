@@ -23,6 +23,7 @@ use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion,
 use serde::{Deserialize, Serialize};
 
 pub use crate::camera::CameraModel;
+use crate::collision::segment_distance_squared;
 use crate::eval::X;
 use crate::leg::Hemisphere;
 
@@ -213,8 +214,21 @@ pub struct Margins {
 /// shortest semi-axis) is mounted along the J6 axis of GP12₂ (sec. 2.3.2). Face A (northern
 /// legs) has the support at the −z pole, face B (southern legs) at the +z pole, so the
 /// support is never on the hemisphere the camera sees.
+///
+/// # The mount follows the length scale
+///
+/// The support is a cylinder on the J6 axis from the flange face (z = 0 in J6) to
+/// `z = support_length_m`. A face's orientation `R_J6/T` must put a principal axis of the
+/// body along the J6 axis; the body is then seated on the support's end: its centre (the EE
+/// point, the target centre the plan assumes) is at `z = support_length_m + a_k`, a_k the
+/// mock-up's semi-axis along the support ([`Mockup::seated_centre`]). The mount is derived,
+/// never stored, so changing `delta_l` (e.g. `--length-scale`) moves it. A facility file
+/// prints the derived mount as `face_a_xyz_m` / `face_b_xyz_m`; reading a file, a stated
+/// mount may be omitted (derived) or must agree with the derived one within
+/// [`MOUNT_TOLERANCE_M`] ([`Mockup::check_stated_mount`]), else the file is refused naming
+/// the keys.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "MockupToml", into = "MockupToml")]
 pub struct Mockup {
     /// Name of the body.
     pub name: String,
@@ -222,12 +236,8 @@ pub struct Mockup {
     pub body_semi_axes_m: [f64; 3],
     /// Length scale δ_L = mock-up size / real size.
     pub delta_l: f64,
-    /// Face A mount: position of the target centre (the EE point) in the flange frame J6, m.
-    pub face_a_xyz_m: [f64; 3],
     /// Face A mount: `R_J6/T` as roll, pitch, yaw, degrees.
     pub face_a_rpy_deg: [f64; 3],
-    /// Face B mount: position of the target centre in J6, m.
-    pub face_b_xyz_m: [f64; 3],
     /// Face B mount: `R_J6/T`, degrees.
     pub face_b_rpy_deg: [f64; 3],
     /// Support cylinder radius, m.
@@ -236,18 +246,194 @@ pub struct Mockup {
     pub support_length_m: f64,
 }
 
+/// A stated mount (`mockup.face_a_xyz_m`, `mockup.face_b_xyz_m`) farther than this from the
+/// seated one is refused, m. Within it, the exact seated mount is used.
+pub const MOUNT_TOLERANCE_M: f64 = 1e-4;
+
+/// Sine of the largest angle between the J6 axis and a principal axis of the body that a face
+/// orientation may have.
+const PRINCIPAL_AXIS_TOLERANCE: f64 = 1e-9;
+
+/// The mock-up as written in a facility file: the mounts are printed (derived) and optional
+/// when read.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MockupToml {
+    name: String,
+    body_semi_axes_m: [f64; 3],
+    delta_l: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    face_a_xyz_m: Option<[f64; 3]>,
+    face_a_rpy_deg: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    face_b_xyz_m: Option<[f64; 3]>,
+    face_b_rpy_deg: [f64; 3],
+    support_radius_m: f64,
+    support_length_m: f64,
+}
+
+impl From<MockupToml> for Mockup {
+    /// Drops the stated mounts: [`Facility::from_toml_str`] checks them against the derived
+    /// ones.
+    fn from(m: MockupToml) -> Mockup {
+        Mockup {
+            name: m.name,
+            body_semi_axes_m: m.body_semi_axes_m,
+            delta_l: m.delta_l,
+            face_a_rpy_deg: m.face_a_rpy_deg,
+            face_b_rpy_deg: m.face_b_rpy_deg,
+            support_radius_m: m.support_radius_m,
+            support_length_m: m.support_length_m,
+        }
+    }
+}
+
+impl From<Mockup> for MockupToml {
+    fn from(m: Mockup) -> MockupToml {
+        let a = m.seated_centre(Hemisphere::North);
+        let b = m.seated_centre(Hemisphere::South);
+        MockupToml {
+            face_a_xyz_m: Some([a.x, a.y, a.z]),
+            face_b_xyz_m: Some([b.x, b.y, b.z]),
+            name: m.name,
+            body_semi_axes_m: m.body_semi_axes_m,
+            delta_l: m.delta_l,
+            face_a_rpy_deg: m.face_a_rpy_deg,
+            face_b_rpy_deg: m.face_b_rpy_deg,
+            support_radius_m: m.support_radius_m,
+            support_length_m: m.support_length_m,
+        }
+    }
+}
+
+/// The TOML keys of a face: `(xyz, rpy)`.
+fn face_keys(hemisphere: Hemisphere) -> (&'static str, &'static str) {
+    match hemisphere {
+        Hemisphere::North => ("mockup.face_a_xyz_m", "mockup.face_a_rpy_deg"),
+        Hemisphere::South => ("mockup.face_b_xyz_m", "mockup.face_b_rpy_deg"),
+    }
+}
+
 impl Mockup {
     /// Semi-axes of the mock-up, m (`body_semi_axes_m · delta_l`).
     pub fn semi_axes(&self) -> Vector3<f64> {
         Vector3::from(self.body_semi_axes_m) * self.delta_l
     }
 
-    /// Tool `T_J6/EE` (EE = {T}, at the mock-up centre) for the leg's hemisphere.
-    pub fn t_j6_t(&self, hemisphere: Hemisphere) -> Isometry3<f64> {
+    /// `R_J6/T` of the face used on `hemisphere`.
+    pub fn r_j6_t(&self, hemisphere: Hemisphere) -> Rotation3<f64> {
         match hemisphere {
-            Hemisphere::North => pose(&self.face_a_xyz_m, &self.face_a_rpy_deg),
-            Hemisphere::South => pose(&self.face_b_xyz_m, &self.face_b_rpy_deg),
+            Hemisphere::North => rotation_rpy_deg(&self.face_a_rpy_deg),
+            Hemisphere::South => rotation_rpy_deg(&self.face_b_rpy_deg),
         }
+    }
+
+    /// The principal axis k of {T} nearest the J6 axis (the support axis) for the face, and
+    /// the sine of the angle between them (0 for a face that puts an axis exactly on it).
+    pub fn support_axis(&self, hemisphere: Hemisphere) -> (usize, f64) {
+        // The J6 z axis in {T}: R_T/J6 ẑ = R_J6/Tᵀ ẑ.
+        let w = self.r_j6_t(hemisphere).inverse() * Vector3::z();
+        let k = w.iamax();
+        let off = (1.0 - w[k] * w[k]).max(0.0).sqrt();
+        (k, off)
+    }
+
+    /// The mock-up's semi-axis along the support, m: `body_semi_axes_m[k] · delta_l`.
+    pub fn semi_axis_along_support(&self, hemisphere: Hemisphere) -> f64 {
+        let (k, _) = self.support_axis(hemisphere);
+        self.body_semi_axes_m[k] * self.delta_l
+    }
+
+    /// The seated body's centre in the flange frame J6: on the J6 axis at
+    /// `support_length_m + a_k`, so that the body's pole on the support axis touches the
+    /// support's end. This is the translation of [`Mockup::t_j6_t`].
+    pub fn seated_centre(&self, hemisphere: Hemisphere) -> Point3<f64> {
+        Point3::new(
+            0.0,
+            0.0,
+            self.support_length_m + self.semi_axis_along_support(hemisphere),
+        )
+    }
+
+    /// Tool `T_J6/EE` (EE = {T}, at the mock-up centre) for the leg's hemisphere: the face's
+    /// orientation at the seated centre.
+    pub fn t_j6_t(&self, hemisphere: Hemisphere) -> Isometry3<f64> {
+        let c = self.seated_centre(hemisphere);
+        Isometry3::from_parts(
+            Translation3::from(c.coords),
+            UnitQuaternion::from_rotation_matrix(&self.r_j6_t(hemisphere)),
+        )
+    }
+
+    /// Checks a mount stated in J6 (a facility file's `face_a_xyz_m` / `face_b_xyz_m`)
+    /// against the seated one.
+    ///
+    /// # Errors
+    ///
+    /// [`FacilityErrorKind::Invalid`] naming the face's key when the stated centre is off the
+    /// support axis, puts the body through the flange or into the support, or leaves it short
+    /// of the support's end, by more than [`MOUNT_TOLERANCE_M`].
+    pub fn check_stated_mount(
+        &self,
+        hemisphere: Hemisphere,
+        xyz_m: &[f64; 3],
+    ) -> Result<(), FacilityError> {
+        let (key, _) = face_keys(hemisphere);
+        finite3(xyz_m, key)?;
+        let seat = self.seated_centre(hemisphere);
+        let a = self.semi_axis_along_support(hemisphere);
+        let lateral = xyz_m[0].hypot(xyz_m[1]);
+        let mm = |v: f64| v * 1e3;
+        if lateral > MOUNT_TOLERANCE_M {
+            return Err(FacilityError::invalid(
+                key,
+                format!(
+                    "the mock-up centre is {:.3} mm off the support axis (the J6 axis): the \
+                     support holds the body at its pole on that axis, seated centre {:?} m; \
+                     omit the key to use the derived mount",
+                    mm(lateral),
+                    [seat.x, seat.y, seat.z]
+                ),
+            ));
+        }
+        let z = xyz_m[2];
+        let near_pole = z - a;
+        let seated = format!(
+            "mockup.support_length_m = {} m plus the semi-axis along the support {} m \
+             (body_semi_axes_m · delta_l) seat the centre at z = {} m; omit the key to use the \
+             derived mount",
+            self.support_length_m, a, seat.z
+        );
+        if near_pole < 0.0 {
+            return Err(FacilityError::invalid(
+                key,
+                format!(
+                    "z = {z} m puts the mock-up {:.3} mm through the flange (its pole on the \
+                     support axis at z = {near_pole} m in J6): {seated}",
+                    mm(-near_pole)
+                ),
+            ));
+        }
+        if z < seat.z - MOUNT_TOLERANCE_M {
+            return Err(FacilityError::invalid(
+                key,
+                format!(
+                    "z = {z} m puts the mock-up {:.3} mm inside its support: {seated}",
+                    mm(seat.z - z)
+                ),
+            ));
+        }
+        if z > seat.z + MOUNT_TOLERANCE_M {
+            return Err(FacilityError::invalid(
+                key,
+                format!(
+                    "z = {z} m leaves a {:.3} mm gap between the support's end and the \
+                     mock-up, which would not be seated: {seated}",
+                    mm(z - seat.z)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -295,7 +481,8 @@ impl Bounds {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Facility {
-    /// `[GP12₁ (camera), GP12₂ (mock-up)]`.
+    /// `[GP12₁ (camera), GP12₂ (mock-up)]`: exactly two `[[robots]]` tables in a file.
+    #[serde(deserialize_with = "exactly_two_robots")]
     pub robots: [RobotMount; 2],
     /// Room planes.
     pub room: Room,
@@ -311,6 +498,22 @@ pub struct Facility {
     pub mockup: Mockup,
     /// Bounds of x.
     pub bounds: Bounds,
+}
+
+/// The start of the message of a file whose `[[robots]]` tables are not exactly two.
+const TWO_ROBOTS: &str = "a facility has exactly two [[robots]] tables";
+
+fn exactly_two_robots<'de, D>(d: D) -> Result<[RobotMount; 2], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    let robots = Vec::<RobotMount>::deserialize(d)?;
+    let n = robots.len();
+    <[RobotMount; 2]>::try_from(robots).map_err(|_| {
+        serde::de::Error::custom(format!(
+            "{TWO_ROBOTS} (GP12_1 with the camera, then GP12_2 with the mock-up), found {n}"
+        ))
+    })
 }
 
 /// What is wrong with a facility description.
@@ -437,7 +640,6 @@ impl Facility {
         let a = 1.0 / 3000.0;
         let semi = [267.5, 147.0, 104.5];
         let support_length = 0.12;
-        let mount_z = support_length + semi[2] * a;
         Facility {
             robots: [
                 RobotMount {
@@ -496,9 +698,7 @@ impl Facility {
                 name: "25143 Itokawa".to_owned(),
                 body_semi_axes_m: semi,
                 delta_l: a,
-                face_a_xyz_m: [0.0, 0.0, mount_z],
                 face_a_rpy_deg: [0.0, 0.0, 0.0],
-                face_b_xyz_m: [0.0, 0.0, mount_z],
                 face_b_rpy_deg: [180.0, 0.0, 0.0],
                 support_radius_m: 0.02,
                 support_length_m: support_length,
@@ -686,12 +886,26 @@ impl Facility {
             positive(*v, &format!("mockup.body_semi_axes_m[{j}]"))?;
         }
         positive(mk.delta_l, "mockup.delta_l")?;
-        finite3(&mk.face_a_xyz_m, "mockup.face_a_xyz_m")?;
         finite3(&mk.face_a_rpy_deg, "mockup.face_a_rpy_deg")?;
-        finite3(&mk.face_b_xyz_m, "mockup.face_b_xyz_m")?;
         finite3(&mk.face_b_rpy_deg, "mockup.face_b_rpy_deg")?;
         positive(mk.support_radius_m, "mockup.support_radius_m")?;
         positive(mk.support_length_m, "mockup.support_length_m")?;
+        for hemisphere in [Hemisphere::North, Hemisphere::South] {
+            let (k, off) = mk.support_axis(hemisphere);
+            if off > PRINCIPAL_AXIS_TOLERANCE {
+                let (_, key) = face_keys(hemisphere);
+                return Err(FacilityError::invalid(
+                    key,
+                    format!(
+                        "the support (the J6 axis) must lie along a principal axis of the \
+                         mock-up so that the body sits on its pole; this orientation puts it \
+                         {:.6}° off the nearest one ({})",
+                        off.asin().to_degrees(),
+                        ["x", "y", "z"][k]
+                    ),
+                ));
+            }
+        }
         let b = &self.bounds;
         for (pair, key) in [
             (b.x1_rad, "bounds.x1_rad"),
@@ -710,6 +924,206 @@ impl Facility {
                 "bounds.x3",
                 "x₃ below 0 would put the target behind the lamp",
             ));
+        }
+        self.check_layout()
+    }
+
+    /// The base column of robot `i`: the capsule from its base origin to J1 (fixed in {G}),
+    /// as [`crate::constraints`] models it.
+    fn base_column(&self, i: usize) -> (Point3<f64>, Point3<f64>, f64) {
+        let r = &self.robots[i];
+        let t = r.t_g_b();
+        let j1 = t * Point3::from(gp12_kin::LINKS[0]);
+        (Point3::from(t.translation.vector), j1, r.base_radius_m)
+    }
+
+    /// Static checks of the layout: the parts that never move (base columns, J1, the lamp)
+    /// must fit in the room and clear one another. Where a constraint of the default capsule
+    /// model involves only such parts (robot–robot between the base columns with
+    /// `margins.robot_m`, lamp–robot with `margins.distance_m`, J1 against the walls and the
+    /// ceiling), its margin is checked too, since it would fail at every sample.
+    fn check_layout(&self) -> Result<(), FacilityError> {
+        const ROBOT: [&str; 2] = ["GP12_1", "GP12_2"];
+        const WALL: [&str; 4] = [
+            "west wall (room.west_x)",
+            "east wall (room.east_x)",
+            "south wall (room.south_y)",
+            "north wall (room.north_y)",
+        ];
+        const TOUCH: f64 = 1e-9;
+        let room = &self.room;
+        let walls = room.walls();
+        let [floor, ceiling] = room.floor_ceiling();
+        let m = &self.margins;
+        let columns = [self.base_column(0), self.base_column(1)];
+        for (i, &(b, j1, r)) in columns.iter().enumerate() {
+            let key = format!("robots[{i}].base_xyz_m");
+            let name = ROBOT[i];
+            // J1 carries the largest capsule radius meeting there (constraints' point radii).
+            let rho = r.max(self.robots[i].link_radii_m[0]);
+            for (w, wall) in walls.iter().zip(WALL) {
+                for (p, what) in [(&b, "base origin"), (&j1, "J1")] {
+                    let d = w.distance(p);
+                    if d <= 0.0 {
+                        return Err(FacilityError::invalid(
+                            key,
+                            format!(
+                                "{name}'s base is outside the room: its {what} {:?} m is {:.3} m \
+                                 beyond the {wall}",
+                                [p.x, p.y, p.z],
+                                -d
+                            ),
+                        ));
+                    }
+                    if d < r - TOUCH {
+                        return Err(FacilityError::invalid(
+                            key,
+                            format!(
+                                "{name}'s base column (radius {r} m, base_radius_m) goes through \
+                                 the {wall}: its {what} is {d:.3} m from it"
+                            ),
+                        ));
+                    }
+                }
+                let d = w.distance(&j1);
+                if d - rho < m.distance_m {
+                    return Err(FacilityError::invalid(
+                        key,
+                        format!(
+                            "{name}'s J1 is {d:.3} m from the {wall}, less than its capsule \
+                             radius {rho} m plus margins.distance_m {} m: the wall constraint \
+                             would fail at every sample",
+                            m.distance_m
+                        ),
+                    ));
+                }
+            }
+            if ceiling.distance(&b) <= 0.0 || floor.distance(&j1) <= 0.0 {
+                return Err(FacilityError::invalid(
+                    key,
+                    format!(
+                        "{name}'s base is outside the room: base origin at z = {} m, J1 at z = \
+                         {} m, the room spans z = {} (room.floor_z) to {} m (room.ceiling_z)",
+                        b.z, j1.z, room.floor_z, room.ceiling_z
+                    ),
+                ));
+            }
+            let d = ceiling.distance(&j1);
+            if d - rho < m.ceiling_m {
+                return Err(FacilityError::invalid(
+                    key,
+                    format!(
+                        "{name}'s J1 is {d:.3} m below the ceiling, less than its capsule radius \
+                         {rho} m plus margins.ceiling_m {} m: the ceiling constraint would fail \
+                         at every sample",
+                        m.ceiling_m
+                    ),
+                ));
+            }
+        }
+        let [(b0, t0, r0), (b1, t1, r1)] = columns;
+        let gap = segment_distance_squared(&b0, &t0, &b1, &t1).sqrt();
+        if gap < r0 + r1 - TOUCH {
+            let what = if (b1 - b0).norm() < TOUCH {
+                "is at the same place as GP12_1's".to_owned()
+            } else {
+                format!(
+                    "overlaps GP12_1's: their axes are {gap:.3} m apart, less than the radii \
+                     {r0} + {r1} m (base_radius_m)"
+                )
+            };
+            return Err(FacilityError::invalid(
+                "robots[1].base_xyz_m",
+                format!("GP12_2's base column {what}"),
+            ));
+        }
+        if gap - r0 - r1 < m.robot_m {
+            return Err(FacilityError::invalid(
+                "robots[1].base_xyz_m",
+                format!(
+                    "the base columns are {:.3} m apart (surface to surface), less than \
+                     margins.robot_m {} m: the robot–robot constraint would fail at every sample",
+                    gap - r0 - r1,
+                    m.robot_m
+                ),
+            ));
+        }
+        let lamp = &self.lamp;
+        let p = lamp.position();
+        let (a0, a1) = lamp.body_segment();
+        let beam = lamp.beam();
+        let foot = Point3::new(p.x, p.y, room.floor_z);
+        let planes = [
+            (walls[0], WALL[0]),
+            (walls[1], WALL[1]),
+            (walls[2], WALL[2]),
+            (walls[3], WALL[3]),
+            (floor, "floor (room.floor_z)"),
+            (ceiling, "ceiling (room.ceiling_z)"),
+        ];
+        for (plane, name) in planes {
+            // A cylinder's nearest point to a plane is on the rim of an end disc.
+            let n_b = plane.normal.dot(&beam);
+            let rim = lamp.body_radius_m * (1.0 - n_b * n_b).max(0.0).sqrt();
+            let d = plane.distance(&a0).min(plane.distance(&a1)) - rim;
+            if d < -TOUCH {
+                return Err(FacilityError::invalid(
+                    "lamp.position_m",
+                    format!(
+                        "the lamp body (a cylinder of radius lamp.body_radius_m {} m reaching \
+                         lamp.body_length_m {} m behind the aperture) goes {:.1} mm through the \
+                         {name}",
+                        lamp.body_radius_m,
+                        lamp.body_length_m,
+                        -d * 1e3
+                    ),
+                ));
+            }
+        }
+        for (w, wall) in walls.iter().zip(WALL) {
+            let d = w.distance(&p) - lamp.stand_radius_m;
+            if d < -TOUCH {
+                return Err(FacilityError::invalid(
+                    "lamp.position_m",
+                    format!(
+                        "the lamp stand (a vertical cylinder of radius lamp.stand_radius_m {} m \
+                         from the floor up to the lamp) goes {:.1} mm through the {wall}",
+                        lamp.stand_radius_m,
+                        -d * 1e3
+                    ),
+                ));
+            }
+        }
+        let lamp_parts = [
+            (a0, a1, lamp.body_radius_m, "body (lamp.body_radius_m)"),
+            (foot, p, lamp.stand_radius_m, "stand (lamp.stand_radius_m)"),
+        ];
+        for (i, &(b, j1, r)) in columns.iter().enumerate() {
+            for &(l0, l1, rl, part) in &lamp_parts {
+                let d = segment_distance_squared(&l0, &l1, &b, &j1).sqrt() - rl - r;
+                if d < -TOUCH {
+                    return Err(FacilityError::invalid(
+                        "lamp.position_m",
+                        format!(
+                            "the lamp {part} reaches {:.1} mm into {}'s base column \
+                             (robots[{i}].base_xyz_m, radius {r} m)",
+                            -d * 1e3,
+                            ROBOT[i]
+                        ),
+                    ));
+                }
+                if d < m.distance_m {
+                    return Err(FacilityError::invalid(
+                        "lamp.position_m",
+                        format!(
+                            "the lamp {part} is {d:.3} m from {}'s base column \
+                             (robots[{i}].base_xyz_m), less than margins.distance_m {} m: the \
+                             lamp–robot constraint would fail at every sample",
+                            ROBOT[i], m.distance_m
+                        ),
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -737,6 +1151,26 @@ impl Facility {
                 .as_ref()
                 .map(|s| key_at_offset(text, s.start))
                 .unwrap_or_default();
+            if msg.contains(TWO_ROBOTS) {
+                // Name the first table beyond the second (or the array when there are fewer).
+                let headers: Vec<usize> = text
+                    .lines()
+                    .enumerate()
+                    .filter(|(_, l)| l.trim().replace(' ', "") == "[[robots]]")
+                    .map(|(n, _)| n + 1)
+                    .collect();
+                let (key, line) = match headers.get(2) {
+                    Some(&l) => ("robots[2]".to_owned(), Some(l)),
+                    None => ("robots".to_owned(), headers.first().copied().or(line)),
+                };
+                return FacilityError {
+                    origin: source.to_owned(),
+                    key,
+                    line,
+                    kind: FacilityErrorKind::Invalid,
+                    message: msg,
+                };
+            }
             let key = match kind {
                 FacilityErrorKind::MissingKey => {
                     let field = backticked(&msg).unwrap_or_default();
@@ -753,11 +1187,25 @@ impl Facility {
                 message: msg,
             }
         })?;
-        facility.validate().map_err(|mut e| {
-            e.origin = source.to_owned();
-            e.line = locate_key(text, &e.key);
-            e
-        })?;
+        let stated: StatedMounts = toml::from_str(text).unwrap_or_default();
+        facility
+            .validate()
+            .and_then(|()| {
+                for (hemisphere, xyz) in [
+                    (Hemisphere::North, stated.mockup.face_a_xyz_m),
+                    (Hemisphere::South, stated.mockup.face_b_xyz_m),
+                ] {
+                    if let Some(xyz) = xyz {
+                        facility.mockup.check_stated_mount(hemisphere, &xyz)?;
+                    }
+                }
+                Ok(())
+            })
+            .map_err(|mut e| {
+                e.origin = source.to_owned();
+                e.line = locate_key(text, &e.key);
+                e
+            })?;
         Ok(facility)
     }
 
@@ -827,6 +1275,20 @@ impl Facility {
     }
 }
 
+/// The mounts a facility file states, read beside the facility to check them
+/// ([`Mockup::check_stated_mount`]).
+#[derive(Default, Deserialize)]
+struct StatedMounts {
+    #[serde(default)]
+    mockup: StatedMockup,
+}
+
+#[derive(Default, Deserialize)]
+struct StatedMockup {
+    face_a_xyz_m: Option<[f64; 3]>,
+    face_b_xyz_m: Option<[f64; 3]>,
+}
+
 const HEADER: &str = "\
 # RAFFAELLO facility (raffaello-map). Frame {G}: origin at the base of GP12_1, z up, metres.
 # Angles named *_deg are degrees; rpy = roll, pitch, yaw with R = Rz(yaw) Ry(pitch) Rx(roll).
@@ -892,9 +1354,20 @@ fn comment_for(table: &str, key: &str) -> Option<&'static str> {
             "Itokawa semi-axes (535 x 294 x 209 m); delta_l = 1/3000 (assumption, thesis\n\
              uses 1/669 for the hardware mock-up and 1/2000 in simulation). {T} z = spin axis\n\
              along the J6 axis of GP12_2 (sec. 2.3.2). Face A (northern legs): support at the\n\
-             -z pole; face B (southern legs): support at the +z pole. Mounts and support size\n\
-             are assumptions."
+             -z pole; face B (southern legs): support at the +z pole. Support size and face\n\
+             orientations are assumptions."
         }
+        ("mockup", "face_b_xyz_m") => "Derived like face_a_xyz_m (face B: R_J6/T = roll 180 deg).",
+        ("mockup", "face_a_xyz_m") => {
+            "Derived, not free: the body is seated on the support's end, its centre at\n\
+             z = support_length_m + (semi-axis along the support) * delta_l in the flange frame J6,\n\
+             so it follows delta_l. May be omitted; a stated value more than 0.1 mm from the\n\
+             seated centre is refused."
+        }
+        ("mockup", "face_a_rpy_deg") => {
+            "R_J6/T of face A; must put a principal axis of the body on the J6 (support) axis."
+        }
+        ("mockup", "support_length_m") => "Support length from the flange face to the body.",
         ("bounds", "") => {
             "Sec. 2.3.3: x1 in [0, 2 pi) periodic, x2 in [-0.1, 0.1] rad/s, x3 in [0.2, 1]."
         }

@@ -376,14 +376,21 @@ impl Scene {
                 color: [0.9, 0.1, 0.1, 1.0],
             },
         ];
-        // Mock-up ellipsoid at {T}, support along ∓z towards the flange.
+        // Mock-up ellipsoid at {T} (the EE frame, at the seated mount of the face in use);
+        // the support from the body's pole on the J6 axis back to the flange face.
         let m = &f.mockup;
         let s = m.semi_axes();
-        let pole = match hemisphere {
-            Hemisphere::North => -1.0,
-            Hemisphere::South => 1.0,
+        // The J6 axis in {T}, pointing away from the flange.
+        let w = m.r_j6_t(hemisphere).inverse() * Vector3::z();
+        let reach = m.semi_axis_along_support(hemisphere) + m.support_length_m / 2.0;
+        // `+ 0.0` turns the −0.0 of the zero components into 0.0 (the JSON writes the sign).
+        let support_mid = w.map(|c| -c * reach + 0.0);
+        let support_rotation = if w.z.abs() >= 1.0 {
+            UnitQuaternion::identity()
+        } else {
+            UnitQuaternion::rotation_between(&Vector3::z(), &w)
+                .unwrap_or_else(UnitQuaternion::identity)
         };
-        let support_mid = pole * (s.z + m.support_length_m / 2.0);
         let mockup = vec![
             Shape {
                 kind: ShapeKind::Sphere {
@@ -397,7 +404,7 @@ impl Scene {
                     diameter: 2.0 * m.support_radius_m,
                     length: m.support_length_m,
                 },
-                pose: Isometry3::translation(0.0, 0.0, support_mid),
+                pose: Isometry3::from_parts(Translation3::from(support_mid), support_rotation),
                 color: [0.3, 0.3, 0.3, 1.0],
             },
         ];
