@@ -42,7 +42,7 @@ fn toml_round_trips_exactly_and_is_commented() {
     assert_eq!(back.to_toml(), text);
     // Changed values survive too.
     let mut g = f.clone();
-    g.lamp.position_m = [0.1 + 0.2, -1.0 / 3.0, 1.234_567_890_123_456_7];
+    g.lamp.position_m = [1.0 + (0.1 + 0.2), -1.0 - 1.0 / 3.0, 1.234_567_890_123_456_7];
     g.robots[1].base_rpy_deg[2] = 179.999_999_999;
     g.camera.k1 = -1.0e-17;
     let back = Facility::from_toml_str(&g.to_toml(), "g").unwrap();
