@@ -2,6 +2,8 @@
 //!
 //! One test binary (ripgrep's layout): each module covers one capability.
 
+/// map --facility: static facility checks (exit 2, the key); the mount follows --length-scale.
+mod cli_facility;
 /// fk / ik JSON lines.
 mod cli_kin;
 /// map, verify, inspect, facility, export-mission, report; exit codes.
