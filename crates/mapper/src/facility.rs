@@ -12,8 +12,9 @@
 //! # Documented assumptions (not in the thesis)
 //!
 //! GP12₂ base yaw (180°, facing GP12₁), the lamp pose and its body, the maximum target
-//! distance, link capsule radii, camera intrinsics/distortion/mount and the mock-up mounts and
-//! support size. [`Facility::to_toml`] marks each value with its source.
+//! distance, link capsule radii, camera intrinsics/distortion/mount and the mock-up's support
+//! size and face orientations (its mounts are derived from them: [`Mockup`]).
+//! [`Facility::to_toml`] marks each value with its source.
 
 use core::fmt;
 use std::path::Path;
@@ -334,7 +335,7 @@ impl Mockup {
         // The J6 z axis in {T}: R_T/J6 ẑ = R_J6/Tᵀ ẑ.
         let w = self.r_j6_t(hemisphere).inverse() * Vector3::z();
         let k = w.iamax();
-        let off = (1.0 - w[k] * w[k]).max(0.0).sqrt();
+        let off = w[(k + 1) % 3].hypot(w[(k + 2) % 3]);
         (k, off)
     }
 
@@ -739,7 +740,10 @@ impl Facility {
     }
 
     /// Checks every value: finite numbers, unit beam, ordered limits and walls, positive
-    /// radii, speeds and sizes, lamp inside the room, sensible bounds.
+    /// radii, speeds and sizes, lamp inside the room, sensible bounds, mock-up faces with a
+    /// principal axis on the support; then the static layout: base columns clear of each
+    /// other and inside the room, the lamp's body and stand inside the room and clear of the
+    /// base columns (with the margins of the constraints that involve only these fixed parts).
     ///
     /// # Errors
     ///
@@ -1134,7 +1138,9 @@ impl Facility {
     /// # Errors
     ///
     /// [`FacilityError`] with the key and line: TOML syntax, wrong types, unknown keys
-    /// (every table rejects keys it does not define), missing keys, invalid values.
+    /// (every table rejects keys it does not define), missing keys, other than two
+    /// `[[robots]]` tables, invalid values ([`Facility::validate`]), a stated mock-up mount
+    /// off the seated one ([`Mockup::check_stated_mount`]).
     pub fn from_toml_str(text: &str, source: &str) -> Result<Facility, FacilityError> {
         let facility: Facility = toml::from_str(text).map_err(|e| {
             let msg = e.message().to_owned();
