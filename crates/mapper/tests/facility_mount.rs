@@ -174,7 +174,8 @@ fn a_stated_mount_off_the_seat_is_refused_naming_the_key() {
     }
     // A hand-typed value within the tolerance is accepted and the exact seat used.
     let typed = text.replacen(stale, "face_a_xyz_m = [0.0, 0.0, 0.15483]", 1);
-    assert!(0.154_833_333_333_333_32 - 0.15483 < MOUNT_TOLERANCE_M);
+    let typed_off: f64 = 0.154_833_333_333_333_32 - 0.15483;
+    assert!(typed_off < MOUNT_TOLERANCE_M, "{typed_off}");
     assert_eq!(
         Facility::from_toml_str(&typed, "lab.toml").unwrap(),
         Facility::raffaello()
