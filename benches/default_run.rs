@@ -2,7 +2,9 @@
 //! (embedded mission and facility, all legs solved, validated, encoded, verified at 250 Hz
 //! and written). Target: ≤ 2 s wall on the 2-core reference machine.
 //!
-//! Run: `cargo bench --bench default_run -- --warm-up-time 1 --measurement-time 20`.
+//! Run: `cargo bench --bench default_run -- --warm-up-time 1 --measurement-time 20`. With
+//! `DEFAULT_RUN_BASELINE_BIN=/path/to/raffaello-map` a second binary (e.g. an earlier build)
+//! is measured in the same run, for a ratio on the same machine state.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::process::Command;
@@ -13,16 +15,22 @@ fn default_run(c: &mut Criterion) {
     let out = dir.path().join("plan.mcap");
     let mut g = c.benchmark_group("cli");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
-    g.bench_function("map/default/embedded-itokawa", |b| {
-        b.iter(|| {
-            let status = Command::new(env!("CARGO_BIN_EXE_raffaello-map"))
-                .args(["--quiet", "--out"])
-                .arg(&out)
-                .status()
-                .expect("run raffaello-map");
-            assert!(status.success());
-        })
-    });
+    let run = |bin: &std::path::Path| {
+        let status = Command::new(bin)
+            .args(["--quiet", "--out"])
+            .arg(&out)
+            .status()
+            .expect("run raffaello-map");
+        assert!(status.success());
+    };
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_raffaello-map"));
+    g.bench_function("map/default/embedded-itokawa", |b| b.iter(|| run(bin)));
+    if let Some(base) = std::env::var_os("DEFAULT_RUN_BASELINE_BIN") {
+        let base = std::path::PathBuf::from(base);
+        g.bench_function("map/default/embedded-itokawa/baseline", |b| {
+            b.iter(|| run(&base))
+        });
+    }
     g.finish();
 }
 

@@ -10,8 +10,8 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mapper::facility::Facility;
 use mapper::constraints::{check_motion, CollisionModel, Constraints};
+use mapper::facility::Facility;
 use mapper::legs::{solve, timed_states, LegStatus, SolveSettings};
 
 fn benches(c: &mut Criterion) {
@@ -81,7 +81,10 @@ fn benches(c: &mut Criterion) {
             (robots, c, timed_states(&o.eval))
         })
         .collect();
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     g.bench_function("certify_check_1_thread", |b| {
         b.iter(|| {
             pool.install(|| {

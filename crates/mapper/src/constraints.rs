@@ -1019,19 +1019,20 @@ impl Constraints {
         self.unproved_with(robots, (start, end, h), &|i| fracs[i], fracs.len(), out);
     }
 
-    /// [`Constraints::unproved_instants`] for the `count` instants `(i + 1)·step` (fractions
-    /// of the interval, `i < count`), computed when needed: no memory grows with the number
-    /// of instants (a controller rate of 1 GHz over a 1.5 s interval is 1.5e9 instants).
+    /// [`Constraints::unproved_instants`] for the `count` controller instants `(i + 1)·dt`
+    /// seconds into the interval (`i < count`; fraction [`uniform_fraction`]), computed when
+    /// needed: no memory grows with the number of instants (a controller rate of 1 GHz over a
+    /// 1.5 s interval is 1.5e9 instants).
     pub fn unproved_uniform_instants(
         &self,
         robots: &[Gp12; 2],
         start: [(&Joints, &Joints); 2],
         end: [(&Joints, &Joints); 2],
         h: f64,
-        (count, step): (usize, f64),
+        (count, dt): (usize, f64),
         out: &mut Vec<std::ops::Range<usize>>,
     ) {
-        let frac = move |i: usize| (i + 1) as f64 * step;
+        let frac = move |i: usize| uniform_fraction(i, dt, h);
         self.unproved_with(robots, (start, end, h), &frac, count, out);
     }
 
@@ -1081,6 +1082,12 @@ fn physical_points(robots: &[Gp12; 2], q: [&Joints; 2]) -> Result<PhysicalPoints
         reach[i] = wrist_reach_margin(&f.points);
     }
     Ok((pts, reach))
+}
+
+/// Fraction of an interval of `h` seconds at controller instant `i + 1`, i.e. `(i + 1)·dt`
+/// seconds into it, computed as `((i + 1)·dt) / h` (increasing in `i`).
+pub fn uniform_fraction(i: usize, dt: f64, h: f64) -> f64 {
+    ((i + 1) as f64 * dt) / h
 }
 
 /// Cubic Hermite interpolation of (q, q̇) between two states `h` seconds apart, at fraction

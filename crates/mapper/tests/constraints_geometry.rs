@@ -240,8 +240,8 @@ fn names_and_families_are_consistent() {
         }
         assert!(family_of(model, n).is_none());
     }
-    // The thesis' 161 rows + 14 ceiling rows.
-    assert_eq!(rows_per_sample(CollisionModel::JointPoints) - 14, 161);
+    // The thesis' 161 rows + 14 ceiling rows + 8 floor rows (J2-J4, J6 of both robots).
+    assert_eq!(rows_per_sample(CollisionModel::JointPoints) - 14 - 8, 161);
 }
 
 #[test]

@@ -25,7 +25,7 @@ use gp12_kin::{Gp12, Joints};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{hermite_state, ConstraintError, Constraints, Family, Violation};
+use super::{hermite_state, uniform_fraction, ConstraintError, Constraints, Family, Violation};
 
 /// Largest accepted `|Δq − h (q̇ₖ + q̇ₖ₊₁)/2|` between consecutive samples, rad. A consistent
 /// motion is far below it: the trapezoid error of a smooth joint path sampled every 1.5 s is
@@ -185,20 +185,19 @@ fn check_sample(
     if count == 0 {
         return Ok((found, 1, 0));
     }
-    let step = dt / span;
     let mut todo = Vec::new();
     c.unproved_uniform_instants(
         robots,
         [(&a.q[0], &a.qdot[0]), (&a.q[1], &a.qdot[1])],
         [(&b.q[0], &b.qdot[0]), (&b.q[1], &b.qdot[1])],
         span,
-        (count, step),
+        (count, dt),
         &mut todo,
     );
     let mut sampled = 0;
     for i in todo.into_iter().flatten() {
         // Instant j = i + 1: the proof covers every other instant of the interval.
-        let frac = (i + 1) as f64 * step;
+        let frac = uniform_fraction(i, dt, span);
         let (q1, qd1) = hermite_state(&a.q[0], &a.qdot[0], &b.q[0], &b.qdot[0], span, frac);
         let (q2, qd2) = hermite_state(&a.q[1], &a.qdot[1], &b.q[1], &b.qdot[1], span, frac);
         c.check_between(robots, [&q1, &q2], [&qd1, &qd2], &mut out)?;
