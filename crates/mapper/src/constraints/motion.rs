@@ -110,7 +110,7 @@ pub struct MotionReport {
 /// Number of controller instants `j·dt`, `j ≥ 1`, strictly inside an interval of `span`
 /// seconds (more than 1 ns before its end).
 fn instants_inside(span: f64, dt: f64) -> usize {
-    if !(span > 0.0 && dt > 0.0) || !(span / dt).is_finite() {
+    if !(span > 0.0 && dt > 0.0 && (span / dt).is_finite()) {
         return 0;
     }
     let limit = span - 1e-9;
