@@ -132,11 +132,12 @@ pub struct SolveSettings {
 ///
 /// Back-off: a row violated by `v` between samples `k` and `k + 1` (or at sample `k`) gets an
 /// extra margin `b ← 2b + 2v + floor` on both samples (`v` the largest violation of the row
-/// on the interval), so a row that fails again gets more than twice its margin; after `rounds` re-solves, or when the backed-off
-/// problem is infeasible, the piece is [`LegStatus::NotCertified`] and the slicer cuts it at
-/// its first failing interval. A joint-step violation (a joint jumping between two samples,
-/// such as a wrist flip near the B-axis singularity) cannot be backed off: the piece is cut
-/// there at once, so each side keeps one continuous IK branch.
+/// on the interval), so a row that fails again gets more than twice its margin. After
+/// `rounds` re-solves, or when the backed-off problem is infeasible, the piece is
+/// [`LegStatus::NotCertified`] and the slicer cuts it at its first failing interval (up to
+/// `max_cuts` levels beyond the halving slicer's depth). A joint-step violation (a joint
+/// jumping between two samples, such as a wrist flip near the B-axis singularity) cannot be
+/// backed off: the piece is cut there at once, so each side keeps one continuous IK branch.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Certify {
@@ -144,6 +145,11 @@ pub struct Certify {
     pub rate_hz: f64,
     /// Warm re-solves with backed-off rows before the piece is cut. Default 4.
     pub rounds: usize,
+    /// Extra split depth for cuts at a failing interval, beyond
+    /// [`SolveSettings::max_split_depth`] (each cut loses one interval, not half a piece).
+    /// Default 4.
+    #[serde(default = "default_max_cuts")]
+    pub max_cuts: usize,
     /// Floor of each back-off step, in the row's unit (m, rad, rad/s). Default 1e-7
     /// (0.1 µm, 0.1 µrad): far below every margin of Table 2.7 (so the optimum moves as
     /// little as it must; optima often sit in thin wedges between two constraints), far
@@ -156,9 +162,14 @@ impl Default for Certify {
         Certify {
             rate_hz: 250.0,
             rounds: 4,
+            max_cuts: 4,
             floor: 1e-7,
         }
     }
+}
+
+fn default_max_cuts() -> usize {
+    4
 }
 
 impl Default for SolveSettings {
@@ -1034,7 +1045,15 @@ fn solve_tree(
     // pieces are split too (a shorter piece may be feasible). A feasible stalled piece is
     // kept.
     let failed_to_converge = !matches!(out.status, LegStatus::Converged | LegStatus::Stalled);
-    let split = if failed_to_converge && depth < settings.max_split_depth {
+    // Cuts at an interval the continuous-time check rejects lose only that interval; they
+    // may go `certify.max_cuts` levels deeper than the halving slicer.
+    let cut = out.status == LegStatus::NotCertified
+        && out
+            .motion
+            .and_then(|m| m.first)
+            .is_some_and(|v| v.between_samples);
+    let budget = settings.max_split_depth + if cut { settings.certify.max_cuts } else { 0 };
+    let split = if failed_to_converge && depth < budget {
         divide(&out, settings)
     } else {
         None
