@@ -143,6 +143,31 @@ fn rows(
     })
 }
 
+/// The step rows of the interval from sample `k` (state `a`) to `b`, `span` seconds.
+fn step_violations(
+    k: usize,
+    a: &TimedState,
+    b: &TimedState,
+    span: f64,
+    out: &mut Vec<MotionViolation>,
+) {
+    for robot in 0..2 {
+        for joint in 0..6 {
+            let residual = (b.q[robot][joint] - a.q[robot][joint])
+                - 0.5 * span * (a.qdot[robot][joint] + b.qdot[robot][joint]);
+            if residual.is_nan() || residual.abs() > STEP_TOLERANCE_RAD {
+                out.push(MotionViolation {
+                    sample: k,
+                    t: a.t(),
+                    between_samples: true,
+                    check: Check::JointStep { robot, joint },
+                    value: residual.abs() - STEP_TOLERANCE_RAD,
+                });
+            }
+        }
+    }
+}
+
 /// Sample `k` and the interval after it: (violations, states, proved states).
 fn check_sample(
     robots: &[Gp12; 2],
@@ -166,21 +191,7 @@ fn check_sample(
     };
     let t0 = a.t();
     let span = b.ns.saturating_sub(a.ns) as f64 * 1e-9;
-    for robot in 0..2 {
-        for joint in 0..6 {
-            let residual = (b.q[robot][joint] - a.q[robot][joint])
-                - 0.5 * span * (a.qdot[robot][joint] + b.qdot[robot][joint]);
-            if residual.is_nan() || residual.abs() > STEP_TOLERANCE_RAD {
-                found.push(MotionViolation {
-                    sample: k,
-                    t: t0,
-                    between_samples: true,
-                    check: Check::JointStep { robot, joint },
-                    value: residual.abs() - STEP_TOLERANCE_RAD,
-                });
-            }
-        }
-    }
+    step_violations(k, a, b, span, &mut found);
     let count = instants_inside(span, dt);
     if count == 0 {
         return Ok((found, 1, 0));
@@ -261,7 +272,8 @@ mod tests {
         }
     }
 
-    /// The check without the proof: every controller-rate instant evaluated.
+    /// The check without the proof: every controller-rate instant evaluated (the step rows
+    /// are the same function; only the instants differ).
     fn check_sample_sampling_all(
         robots: &[Gp12; 2],
         c: &Constraints,
@@ -283,21 +295,7 @@ mod tests {
         if let Some(b) = s.get(k + 1) {
             let t0 = a.t();
             let span = (b.ns - a.ns) as f64 * 1e-9;
-            for robot in 0..2 {
-                for joint in 0..6 {
-                    let r = (b.q[robot][joint] - a.q[robot][joint])
-                        - 0.5 * span * (a.qdot[robot][joint] + b.qdot[robot][joint]);
-                    if r.abs() > STEP_TOLERANCE_RAD {
-                        found.push(MotionViolation {
-                            sample: k,
-                            t: t0,
-                            between_samples: true,
-                            check: Check::JointStep { robot, joint },
-                            value: r.abs() - STEP_TOLERANCE_RAD,
-                        });
-                    }
-                }
-            }
+            step_violations(k, a, b, span, &mut found);
             let mut j = 1;
             while j as f64 * dt < span - 1e-9 {
                 let frac = (j as f64 * dt) / span;
