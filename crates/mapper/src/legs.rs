@@ -995,6 +995,15 @@ pub fn cut_leg(leg: &Leg, k: usize) -> Option<(Leg, Leg)> {
     (k + 1 < n).then(|| (sub_leg(leg, 0, k), sub_leg(leg, k + 1, n - 1)))
 }
 
+/// The piece of `leg` that spans mission samples `range` (as [`LegOutcome::leg`]'s
+/// `mission_range`), times re-based to start at 0: how a plan's piece is rebuilt from the
+/// mission, whatever cuts or halvings made it. `None` when the leg does not hold both samples.
+pub fn piece_of(leg: &Leg, range: (usize, usize)) -> Option<Leg> {
+    let at = |m: usize| leg.samples.iter().position(|s| s.mission_index == m);
+    let (from, to) = (at(range.0)?, at(range.1)?);
+    (from <= to).then(|| sub_leg(leg, from, to))
+}
+
 /// Samples `from..=to` of a leg as a piece of its own, times re-based to start at 0.
 fn sub_leg(leg: &Leg, from: usize, to: usize) -> Leg {
     let t0 = leg.samples[from].t;

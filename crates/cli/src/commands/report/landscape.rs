@@ -32,7 +32,7 @@ use mapper::cost::{leg_cost, CostAggregation, Measure};
 use mapper::eval::{LegEval, X};
 use mapper::facility::Facility;
 use mapper::leg::Leg;
-use mapper::legs::{downsample_indices, initial_guess, solve_one, split_leg, SolveSettings};
+use mapper::legs::{downsample_indices, initial_guess, piece_of, solve_one, SolveSettings};
 use mapper::mission::Mission;
 use mapper::plan::{self, LegRecord, Plan};
 use mapper::preprocess::{self, TimeScale};
@@ -439,41 +439,31 @@ fn solve_settings(p: &Plan) -> anyhow::Result<SolveSettings> {
 
 /// Rebuild the (sub-)leg of `rec` from the mission legs: the mission leg of its label's first
 /// component, split along the rest of the label.
-fn rebuild_leg(legs: &[Leg], rec: &LegRecord, overlap: usize) -> anyhow::Result<Leg> {
-    let mut parts = rec.label.split('.');
-    let top: usize = parts.next().and_then(|t| t.parse().ok()).with_context(|| {
-        format!(
-            "piece label `{}` does not start with a leg number",
-            rec.label
-        )
-    })?;
-    let mut leg = legs
+fn rebuild_leg(legs: &[Leg], rec: &LegRecord) -> anyhow::Result<Leg> {
+    let top: usize = rec
+        .label
+        .split('.')
+        .next()
+        .and_then(|t| t.parse().ok())
+        .with_context(|| {
+            format!(
+                "piece label `{}` does not start with a leg number",
+                rec.label
+            )
+        })?;
+    let whole = legs
         .iter()
         .find(|l| l.id == top)
-        .cloned()
         .with_context(|| format!("the mission gives no leg {top} any more"))?;
-    for part in parts {
-        let (a, b) = split_leg(&leg, overlap)
-            .with_context(|| format!("piece {} cannot be split again", rec.label))?;
-        leg = match part {
-            "0" => a,
-            "1" => b,
-            other => bail!("piece label `{}` has a bad part `{other}`", rec.label),
-        };
-    }
-    let got = [leg.mission_range.0, leg.mission_range.1];
-    if got != rec.mission_range || leg.hemisphere != rec.hemisphere {
-        bail!(
-            "the rebuilt piece {} covers mission samples {:?} ({:?}), the plan says {:?} ({:?}): \
-             the inputs or the pre-processing changed",
-            rec.label,
-            got,
-            leg.hemisphere,
-            rec.mission_range,
-            rec.hemisphere
-        );
-    }
-    Ok(leg)
+    let range = (rec.mission_range[0], rec.mission_range[1]);
+    let leg = piece_of(whole, range).filter(|l| l.hemisphere == rec.hemisphere);
+    leg.with_context(|| {
+        format!(
+            "leg {top} of the mission ({:?}, mission samples {:?}) does not hold piece {} \
+             (mission samples {:?}, {:?}): the inputs or the pre-processing changed",
+            whole.hemisphere, whole.mission_range, rec.label, rec.mission_range, rec.hemisphere
+        )
+    })
 }
 
 fn cost_name(s: &SolveSettings) -> String {
@@ -649,7 +639,7 @@ pub(crate) fn compute(
     let pre = pre_settings(p).with_context(ctx)?;
     let settings = solve_settings(p).with_context(ctx)?;
     let legs = preprocess::legs(mission, &pre).with_context(ctx)?;
-    let leg = rebuild_leg(&legs, rec, settings.split_overlap).with_context(ctx)?;
+    let leg = rebuild_leg(&legs, rec).with_context(ctx)?;
 
     // Replay the piece to learn which samples the accepted SQP run used.
     let single = SolveSettings {
