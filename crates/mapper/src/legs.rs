@@ -1215,6 +1215,29 @@ mod tests {
     }
 
     #[test]
+    fn a_piece_is_rebuilt_from_its_mission_range_whatever_made_it() {
+        let leg = outcome_with(MotionViolation {
+            sample: 0,
+            t: 0.0,
+            between_samples: true,
+            check: Check::JointStep { robot: 0, joint: 3 },
+            value: 3.1,
+        })
+        .leg;
+        let (_, b) = cut_leg(&leg, 5).unwrap();
+        let (_, ba) = split_leg(&b, 2).unwrap();
+        let rebuilt = piece_of(&leg, ba.mission_range).unwrap();
+        assert_eq!(rebuilt.mission_range, ba.mission_range);
+        assert_eq!(rebuilt.samples.len(), ba.samples.len());
+        for (r, s) in rebuilt.samples.iter().zip(&ba.samples) {
+            assert_eq!(r.mission_index, s.mission_index);
+            assert!((r.t - s.t).abs() < 1e-12);
+        }
+        assert!(piece_of(&leg, (3, 99)).is_none());
+        assert!(piece_of(&leg, (9, 3)).is_none());
+    }
+
+    #[test]
     fn the_last_interval_cut_leaves_a_single_sample() {
         let o = outcome_with(MotionViolation {
             sample: 18,
