@@ -705,9 +705,11 @@ pub struct Violation {
 }
 
 /// Checks an arbitrary state of both robots (joint positions `q`, rates `qdot`) in the
-/// facility, without any screening: FK gives the joint points, the IK of the FK pose gives the
-/// reach margin, and capsule distances come from parry's `contact` query (not the
-/// optimiser's closed form). Pushes every row with value > 0 to `out` (cleared first).
+/// facility: FK gives the joint points, the reach margin comes from them (the J2–wrist-centre
+/// distance against IK's reach shell, equal to the margin IK reports for that pose), and
+/// capsule distances from parry's `contact` query (not the optimiser's closed form), behind a
+/// bounding-sphere broad phase that skips only pairs that cannot be violated. Pushes every row
+/// with value > 0 to `out` (cleared first).
 ///
 /// `robots` are the leg's kinematic models (limits, base poses and tools, e.g.
 /// [`Facility::robot`] with the leg's hemisphere).
