@@ -1158,6 +1158,17 @@ mod tests {
     use super::*;
     use crate::core::CircularLeg;
 
+    /// A joint-step violation of `joint` of `robot` between samples `sample` and `sample + 1`.
+    fn step_at(sample: usize, robot: usize, joint: usize) -> MotionViolation {
+        MotionViolation {
+            sample,
+            t: sample as f64,
+            between_samples: true,
+            check: Check::JointStep { robot, joint },
+            value: 3.1,
+        }
+    }
+
     fn outcome_with(first: MotionViolation) -> LegOutcome {
         let leg = CircularLeg {
             samples: 20,
@@ -1182,13 +1193,7 @@ mod tests {
     fn a_joint_step_cuts_the_piece_at_its_interval_without_overlap() {
         // A wrist flip between samples 7 and 8: each side keeps its own continuous branch and
         // the interval that flips belongs to neither.
-        let o = outcome_with(MotionViolation {
-            sample: 7,
-            t: 7.0,
-            between_samples: true,
-            check: Check::JointStep { robot: 0, joint: 3 },
-            value: 3.1,
-        });
+        let o = outcome_with(step_at(7, 0, 3));
         let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
         assert_eq!(a.samples.len(), 8);
         assert_eq!(b.samples.len(), 12);
@@ -1201,13 +1206,7 @@ mod tests {
 
     #[test]
     fn an_infeasible_piece_is_halved_with_overlap() {
-        let mut o = outcome_with(MotionViolation {
-            sample: 3,
-            t: 3.0,
-            between_samples: true,
-            check: Check::JointStep { robot: 1, joint: 5 },
-            value: 1.0,
-        });
+        let mut o = outcome_with(step_at(3, 1, 5));
         o.status = LegStatus::Infeasible;
         let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
         assert_eq!(a.mission_range, (0, 12));
@@ -1216,14 +1215,7 @@ mod tests {
 
     #[test]
     fn a_piece_is_rebuilt_from_its_mission_range_whatever_made_it() {
-        let leg = outcome_with(MotionViolation {
-            sample: 0,
-            t: 0.0,
-            between_samples: true,
-            check: Check::JointStep { robot: 0, joint: 3 },
-            value: 3.1,
-        })
-        .leg;
+        let leg = outcome_with(step_at(0, 0, 3)).leg;
         let (_, b) = cut_leg(&leg, 5).unwrap();
         let (_, ba) = split_leg(&b, 2).unwrap();
         let rebuilt = piece_of(&leg, ba.mission_range).unwrap();
@@ -1239,13 +1231,7 @@ mod tests {
 
     #[test]
     fn the_last_interval_cut_leaves_a_single_sample() {
-        let o = outcome_with(MotionViolation {
-            sample: 18,
-            t: 18.0,
-            between_samples: true,
-            check: Check::JointStep { robot: 0, joint: 3 },
-            value: 3.1,
-        });
+        let o = outcome_with(step_at(18, 0, 3));
         let (a, b) = divide(&o, &SolveSettings::default()).unwrap();
         assert_eq!((a.samples.len(), b.samples.len()), (19, 1));
         assert!(cut_leg(&o.leg, 19).is_none());
