@@ -856,7 +856,7 @@ impl CertifyContext<'_, '_> {
         let mut resolved_full = false;
         let mut accepted_backoffs = 0;
         let mut initial_violations = None;
-        loop {
+        let summary = loop {
             let states = timed_states(&eval);
             let rep = check_motion(self.cons, self.core.robots(), &states, c.rate_hz)
                 .map_err(|e| e.to_string())?;
@@ -875,40 +875,27 @@ impl CertifyContext<'_, '_> {
                 .iter()
                 .any(|v| matches!(v.check, Check::JointStep { .. }));
             if rep.violations.is_empty() || steps || rounds == c.rounds {
-                return Ok(Certified {
-                    report,
-                    eval,
-                    cost,
-                    max_c,
-                    worst,
-                    summary,
-                    iterations,
-                    evaluations,
-                    resolved_full,
-                });
+                break summary;
             }
-            let mut bumped = std::collections::BTreeSet::new();
+            // The largest violation of each (sample, row) this round, then b ← 2b + 2v + floor.
+            let mut worst_v: std::collections::BTreeMap<(usize, usize), f64> = Default::default();
             for v in &rep.violations {
                 let Check::Row { row, .. } = v.check else {
                     continue;
                 };
-                let bump = 2.0 * v.value.max(0.0) + c.floor;
                 let last = if v.between_samples {
                     v.sample + 1
                 } else {
                     v.sample
                 };
                 for k in v.sample..=last.min(n - 1) {
-                    let b = backoff.entry((k, row)).or_insert(0.0);
-                    // Once per round and row: a row failing again gets at least twice its
-                    // previous margin.
-                    if !bumped.contains(&(k, row)) {
-                        *b = 2.0 * *b + bump;
-                        bumped.insert((k, row));
-                    } else {
-                        *b = b.max(bump);
-                    }
+                    let w = worst_v.entry((k, row)).or_insert(0.0);
+                    *w = w.max(v.value.max(0.0));
                 }
+            }
+            for (key, v) in worst_v {
+                let b = backoff.entry(key).or_insert(0.0);
+                *b = 2.0 * *b + 2.0 * v + c.floor;
             }
             rounds += 1;
             let pairs: Vec<((usize, usize), f64)> = backoff.iter().map(|(&k, &v)| (k, v)).collect();
@@ -956,22 +943,23 @@ impl CertifyContext<'_, '_> {
             if !ok {
                 // The backed-off problem has no feasible point near x: keep the last point
                 // (feasible on every sample, not certified).
-                return Ok(Certified {
-                    report,
-                    eval,
-                    cost,
-                    max_c,
-                    worst,
-                    summary: MotionSummary { rounds, ..summary },
-                    iterations,
-                    evaluations,
-                    resolved_full,
-                });
+                break MotionSummary { rounds, ..summary };
             }
             report = r;
             (eval, cost, max_c, worst) = check;
             accepted_backoffs = pairs.len();
-        }
+        };
+        Ok(Certified {
+            report,
+            eval,
+            cost,
+            max_c,
+            worst,
+            summary,
+            iterations,
+            evaluations,
+            resolved_full,
+        })
     }
 }
 
