@@ -143,6 +143,7 @@ impl MapConfig {
             solve,
             leg_gap_s: args.leg_gap,
             record_timings: args.record_timings,
+            envelope: Default::default(),
         };
         settings.validate()?;
         raffaello_mapper::run::facility_at_length_scale(&facility, length_scale)?;

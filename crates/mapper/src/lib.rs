@@ -49,6 +49,7 @@
 
 pub mod camera;
 pub mod constraints;
+pub mod envelope;
 pub mod facility;
 pub mod geometry;
 pub mod leg;

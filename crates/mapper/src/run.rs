@@ -21,6 +21,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::envelope::{self, Envelope, EnvelopeError, EnvelopeSettings};
 use crate::facility::{Facility, FacilityError};
 use crate::leg::{Hemisphere, Leg};
 use crate::mission::Mission;
@@ -63,6 +64,8 @@ pub struct MapSettings {
     /// Record each piece's wall-clock solve time in the plan (then the bytes differ run to
     /// run).
     pub record_timings: bool,
+    /// The hosting envelope computed before the solver ([`crate::envelope`]).
+    pub envelope: EnvelopeSettings,
 }
 
 impl Default for MapSettings {
@@ -73,6 +76,7 @@ impl Default for MapSettings {
             solve: SolveSettings::default(),
             leg_gap_s: 10.0,
             record_timings: false,
+            envelope: EnvelopeSettings::default(),
         }
     }
 }
@@ -128,6 +132,9 @@ pub enum RunError {
     /// The mission gives no leg to map.
     #[error("the mission gives no legs to map")]
     NoLegs,
+    /// The hosting envelope could not be computed.
+    #[error("hosting envelope: {0}")]
+    Envelope(#[from] EnvelopeError),
 }
 
 /// One solved piece of a mission leg.
@@ -151,6 +158,8 @@ impl Piece {
 pub struct Coverage {
     /// Samples of the mission.
     pub mission_samples: usize,
+    /// Mission samples the facility can host ([`Envelope::hostable`]).
+    pub hostable: usize,
     /// Mission samples inside pieces in the plan (overlaps counted once).
     pub mapped: usize,
 }
@@ -162,6 +171,8 @@ pub struct MapRun {
     pub facility: Facility,
     /// The mission's legs, before the slicer.
     pub legs: Vec<Leg>,
+    /// The hosting envelope of the legs.
+    pub envelope: Envelope,
     /// Every solved piece in plan order (also those left out).
     pub pieces: Vec<Piece>,
     /// The plan of the pieces that can be flown, ready for [`crate::plan::encode`]. Its
@@ -179,6 +190,7 @@ impl MapRun {
         }
         Coverage {
             mission_samples: self.plan.record.mission.samples,
+            hostable: self.envelope.hostable(),
             mapped: seen.len(),
         }
     }
@@ -228,6 +240,7 @@ pub fn map(
         mission.samples.len()
     );
     log_legs(mission, &settings.preprocess, &legs);
+    let envelope = envelope_of(mission, &facility, &legs, settings)?;
     let outcomes = legs::solve(&facility, &legs, &settings.solve, progress);
     let pieces: Vec<Piece> = outcomes
         .into_iter()
@@ -241,9 +254,69 @@ pub fn map(
     Ok(MapRun {
         facility,
         legs,
+        envelope,
         pieces,
         plan,
     })
+}
+
+/// The hosting envelope of a mission at a run's settings, and what it was computed on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvelopeRun {
+    /// The facility with the mock-up at the run's length scale.
+    pub facility: Facility,
+    /// The mission's legs.
+    pub legs: Vec<Leg>,
+    /// The envelope.
+    pub envelope: Envelope,
+}
+
+/// The hosting envelope of `mission` in `facility` at `settings` (its length scale,
+/// pre-processing, [`MapSettings::envelope`] and the solver's thread count): what [`map`]
+/// computes before solving, without solving.
+///
+/// # Errors
+///
+/// As [`map`].
+pub fn envelope(
+    mission: &Mission,
+    facility: &Facility,
+    settings: &MapSettings,
+) -> Result<EnvelopeRun, RunError> {
+    settings.validate()?;
+    let facility = facility_at_length_scale(facility, settings.preprocess.length_scale)?;
+    let legs = preprocess::legs(mission, &settings.preprocess)?;
+    if legs.is_empty() {
+        return Err(RunError::NoLegs);
+    }
+    let envelope = envelope_of(mission, &facility, &legs, settings)?;
+    Ok(EnvelopeRun {
+        facility,
+        legs,
+        envelope,
+    })
+}
+
+/// The envelope step of a run, on the solver's threads, logged.
+fn envelope_of(
+    mission: &Mission,
+    facility: &Facility,
+    legs: &[Leg],
+    settings: &MapSettings,
+) -> Result<Envelope, RunError> {
+    let es = EnvelopeSettings {
+        threads: settings.solve.threads,
+        collision: settings.solve.collision,
+        ..settings.envelope
+    };
+    let e = envelope::envelope(mission, legs, facility, &es)?;
+    tracing::info!(
+        "hosting envelope: {} of {} mission samples hostable ({:.1} %)",
+        e.hostable(),
+        e.mission_samples(),
+        100.0 * e.share()
+    );
+    Ok(e)
 }
 
 /// The pre-processing's cuts and legs, at debug level: the manoeuvre threshold and cuts, and
@@ -417,6 +490,10 @@ fn plan_input(
             solve: SolveSettings {
                 threads: None,
                 ..settings.solve.clone()
+            },
+            envelope: EnvelopeSettings {
+                threads: None,
+                ..settings.envelope
             },
             leg_gap_s: settings.leg_gap_s,
             skipped,

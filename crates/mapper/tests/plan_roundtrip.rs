@@ -100,6 +100,7 @@ fn input() -> PlanInput {
                 ..PreprocessSettings::default()
             },
             solve: SolveSettings::default(),
+            envelope: Default::default(),
             leg_gap_s: 5.0,
             skipped: vec![],
         },

@@ -180,13 +180,15 @@ impl Summary<'_> {
     fn total(&self, elapsed_s: f64) -> String {
         let c = &self.coverage;
         format!(
-            "{} legs, {} samples (mapped {} of {} mission samples, {:.1} %), {} states verified \
-             at {} Hz, {} violations, {} bytes{}, {:.2} s",
+            "{} legs, {} samples (of {} mission samples {} hostable, {:.1} %; mapped {}, {:.1} % \
+             of the hostable), {} states verified at {} Hz, {} violations, {} bytes{}, {:.2} s",
             self.rows.len(),
             self.samples,
-            c.mapped,
             c.mission_samples,
-            100.0 * c.mapped as f64 / c.mission_samples.max(1) as f64,
+            c.hostable,
+            100.0 * c.hostable as f64 / c.mission_samples.max(1) as f64,
+            c.mapped,
+            100.0 * c.mapped as f64 / c.hostable.max(1) as f64,
             self.report.states,
             self.args.controller_rate,
             self.report.violations.len(),
@@ -210,6 +212,7 @@ impl Summary<'_> {
                 "skipped": self.bad_legs,
                 "coverage": {
                     "mission_samples": self.coverage.mission_samples,
+                    "hostable": self.coverage.hostable,
                     "mapped": self.coverage.mapped,
                 },
                 "plan": self.written.as_ref().map(|p| p.display().to_string()),

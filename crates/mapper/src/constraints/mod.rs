@@ -424,6 +424,51 @@ impl Constraints {
         self.write_rows(&state, out, Distances::exact(backend))
     }
 
+    /// Values of one sample's rows into `out` (length [`Constraints::rows_per_sample`]) behind
+    /// the broad phase of [`Constraints::check`]: every row that could be violated has its
+    /// exact value (closed-form distances), a capsule pair whose bounding spheres are clearly
+    /// apart gets the sphere distance (its row is then a negative upper bound). For screening
+    /// many states, e.g. the hosting envelope; the optimiser uses [`Constraints::leg_values`].
+    ///
+    /// # Errors
+    /// Wrong output length.
+    pub fn screened_values(
+        &self,
+        state: [RobotState<'_>; 2],
+        out: &mut [f64],
+    ) -> Result<(), ConstraintError> {
+        self.write_rows(
+            &state,
+            out,
+            Distances::screened(DistanceBackend::ClosedForm),
+        )
+    }
+
+    /// The family and the index within it of per-sample row `row` (see [`family_of`]).
+    pub fn family_of_row(&self, row: usize) -> Option<(Family, usize)> {
+        self.table.get(row).copied()
+    }
+
+    /// The largest of `robot`'s joint-limit and reach rows (z1–z4, z7/z8) for joints `q` and
+    /// reach margin `reach_margin`, and its family: the rows that need IK only, so a screen can
+    /// reject a state before forward kinematics, rates and distances. Equal to the largest of
+    /// those rows in [`Constraints::sample_values`].
+    pub fn kinematic_worst(&self, robot: Robot, q: &Joints, reach_margin: f64) -> (f64, Family) {
+        let limits = &self.robots[robot.index()].limits;
+        let mut worst = (reach_margin + self.d_distance, Family::Reach { robot });
+        for j in 0..6 {
+            let upper = q[j] - limits.upper[j] + self.d_theta;
+            if upper > worst.0 {
+                worst = (upper, Family::JointUpper { robot });
+            }
+            let lower = -q[j] + limits.lower[j] + self.d_theta;
+            if lower > worst.0 {
+                worst = (lower, Family::JointLower { robot });
+            }
+        }
+        worst
+    }
+
     /// Values of every sample of `eval` into `out` (sample-major, `samples × rows`): the
     /// optimiser's rows, closed-form distances.
     ///

@@ -222,6 +222,11 @@ impl<'a> MapperCore<'a> {
         self
     }
 
+    /// The continuous IK branches `[GP12₁, GP12₂]` the core solves with.
+    pub fn branches(&self) -> [Branch; 2] {
+        self.branches
+    }
+
     /// Both robot models, `[GP12₁ with the camera, GP12₂ with the leg's mock-up face]`.
     pub fn robots(&self) -> &[Gp12; 2] {
         &self.robots

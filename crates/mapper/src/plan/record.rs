@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::InputRecord;
+use crate::envelope::EnvelopeSettings;
 use crate::optimise::legs::{LegStatus, SolveSettings};
 use crate::preprocess::PreprocessSettings;
 
@@ -32,6 +33,9 @@ pub struct RunRecord {
     pub preprocess: PreprocessSettings,
     /// Solver settings.
     pub solve: SolveSettings,
+    /// Hosting-envelope settings.
+    #[serde(default)]
+    pub envelope: EnvelopeSettings,
     /// Pause between legs in facility time, s (≥ 0).
     pub leg_gap_s: f64,
     /// Pieces of the mission left out of the plan, in mission order.
