@@ -456,12 +456,12 @@ impl Constraints {
     pub fn kinematic_worst(&self, robot: Robot, q: &Joints, reach_margin: f64) -> (f64, Family) {
         let limits = &self.robots[robot.index()].limits;
         let mut worst = (reach_margin + self.d_distance, Family::Reach { robot });
-        for j in 0..6 {
-            let upper = q[j] - limits.upper[j] + self.d_theta;
+        for ((&q, &hi), &lo) in q.iter().zip(&limits.upper).zip(&limits.lower) {
+            let upper = q - hi + self.d_theta;
             if upper > worst.0 {
                 worst = (upper, Family::JointUpper { robot });
             }
-            let lower = -q[j] + limits.lower[j] + self.d_theta;
+            let lower = -q + lo + self.d_theta;
             if lower > worst.0 {
                 worst = (lower, Family::JointLower { robot });
             }
