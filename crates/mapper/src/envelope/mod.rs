@@ -22,8 +22,10 @@
 //!    The feasible cells form the sample's [`CellSet`].
 //! 3. When no cell is feasible, the cells are visited in increasing order of their lower
 //!    bound and fully evaluated until the bound exceeds the best value found (branch and
-//!    bound: the grid's minimum of the largest row, exactly), then a compass search refines
-//!    that point ([`EnvelopeSettings::refine_levels`] halvings of the cell). A refined point
+//!    bound: the grid's minimum of the largest row, exactly). When that minimum is small
+//!    (below `REFINE_BELOW`), the SQP of [`crate::optimise::sqp`] refines the point on the
+//!    sample's rows alone, x₂ held at 0, no cost (a feasibility problem: a local minimiser of
+//!    the violation, or a feasible point in a region narrower than a cell). A refined point
 //!    with every row ≤ 0 makes the sample hostable; otherwise the family of the largest row at
 //!    the best point is the sample's [`Binding`]: the constraint that binds closest.
 //!

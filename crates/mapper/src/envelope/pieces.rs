@@ -21,7 +21,7 @@ pub struct HostedPiece {
 }
 
 impl Envelope {
-    /// The pieces of leg `leg` (its position in the legs given to [`envelope`]) that one
+    /// The pieces of leg `leg` (its position in the legs given to [`envelope`](super::envelope)) that one
     /// placement may hold; see the module docs. Unhostable samples are in no piece; a piece
     /// has at least two samples.
     pub fn pieces(&self, leg: &Leg, index: usize) -> Vec<HostedPiece> {
