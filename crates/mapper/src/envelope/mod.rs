@@ -41,7 +41,7 @@
 use std::collections::BTreeMap;
 
 use gp12_kin::{fk, ik, ivk_with_jacobian, jacobian, IkRequest, Joints};
-use nalgebra::Point3;
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -481,11 +481,121 @@ struct Probe {
     binding: Binding,
 }
 
+/// IK of both robots at one placement.
+#[derive(Clone, Copy, Debug)]
+struct Kinematic {
+    q: [Joints; 2],
+    reach: [f64; 2],
+    /// The largest joint-limit or reach row: a lower bound of the largest row.
+    lower: Probe,
+    /// Whether both robots were solved.
+    complete: bool,
+}
+
+/// What the grid's cells share over all samples: the turn `Rot(ᴳŝ, x₁)` of each x₁ cell and
+/// the target centre of each x₃ value.
+#[derive(Clone, Debug)]
+struct GridCache {
+    turns: Vec<UnitQuaternion<f64>>,
+    turn_matrices: Vec<Matrix3<f64>>,
+    targets: Vec<Vector3<f64>>,
+}
+
+impl GridCache {
+    fn new(grid: &Grid, facility: &Facility) -> GridCache {
+        let k = facility.lamp.sun_g();
+        let turns: Vec<UnitQuaternion<f64>> = (0..grid.x1_cells)
+            .map(|i| UnitQuaternion::from_axis_angle(&k, grid.point(i * grid.x3_cells)[0]))
+            .collect();
+        GridCache {
+            turn_matrices: turns
+                .iter()
+                .map(|q| *q.to_rotation_matrix().matrix())
+                .collect(),
+            turns,
+            targets: (0..grid.x3_cells)
+                .map(|j| facility.target_centre(grid.point(j)[1]).coords)
+                .collect(),
+        }
+    }
+}
+
+/// A leg sample's part of the commanded poses at x₂ = 0, for every cell: `R_F/S R_S/C` and
+/// `R_F/S R_S/T` as quaternions and `R_F/S ˢr_C`, so a cell's poses are one quaternion
+/// product and one rotation each (`R_G/S = Rot(ᴳŝ, x₁) R_F/S`, see [`crate::mapping`]).
+#[derive(Clone, Copy, Debug)]
+struct SampleFrame {
+    q_f_c: UnitQuaternion<f64>,
+    q_f_t: UnitQuaternion<f64>,
+    r_f: Vector3<f64>,
+}
+
+impl SampleFrame {
+    fn new(core: &MapperCore<'_>, i: usize) -> SampleFrame {
+        let s = &core.leg().samples[i];
+        let r_f_s = core.r_f_s();
+        SampleFrame {
+            q_f_c: UnitQuaternion::from_rotation_matrix(&(r_f_s * s.r_s_c)),
+            q_f_t: UnitQuaternion::from_rotation_matrix(&(r_f_s * s.r_s_t)),
+            r_f: r_f_s * s.r_s,
+        }
+    }
+
+    /// EE poses `[GP12₁, GP12₂]` of grid cell `c`.
+    fn poses(&self, cache: &GridCache, grid: &Grid, c: usize) -> [Isometry3<f64>; 2] {
+        let (i, j) = (c / grid.x3_cells, c % grid.x3_cells);
+        let turn = cache.turns[i];
+        let p_t = cache.targets[j];
+        let p_c = p_t + cache.turn_matrices[i] * self.r_f;
+        [
+            Isometry3::from_parts(Translation3::from(p_c), turn * self.q_f_c),
+            Isometry3::from_parts(Translation3::from(p_t), turn * self.q_f_t),
+        ]
+    }
+}
+
+/// A bound of a robot's reach row from its EE position alone, before IK: the wrist centre
+/// is within `offset` (|l₆| + |tool translation|) of the EE point, and J2 lies on a circle
+/// of radius `radial` about the S axis at `shoulder`, so the J2–wrist-centre distance d of
+/// [`gp12_kin::ik`]'s reach margin `max(d − d_max, d_min − d)` is within
+/// `|p − shoulder| ± (offset + radial)`.
+#[derive(Clone, Copy, Debug)]
+struct ReachShell {
+    shoulder: Point3<f64>,
+    spread: f64,
+    d_max: f64,
+    d_min: f64,
+    margin: f64,
+}
+
+impl ReachShell {
+    fn new(robot: &gp12_kin::Gp12, margin: f64) -> ReachShell {
+        let l = robot.links;
+        let norm = |v: [f64; 3]| Vector3::from(v).norm();
+        let l3 = norm(l[2]);
+        let l45 = (Vector3::from(l[3]) + Vector3::from(l[4])).norm();
+        ReachShell {
+            shoulder: robot.t_g_b * Point3::new(0.0, 0.0, l[0][2] + l[1][2]),
+            spread: norm(l[5]) + robot.t_j6_ee.translation.vector.norm() + l[1][0].hypot(l[1][1]),
+            d_max: l3 + l45,
+            d_min: (l3 - l45).abs(),
+            margin,
+        }
+    }
+
+    /// A lower bound of the reach row (`reach_margin + δ_distance`) at EE pose `pose`.
+    fn bound(&self, pose: &Isometry3<f64>) -> f64 {
+        let d = (Point3::from(pose.translation.vector) - self.shoulder).norm();
+        ((d - self.spread) - self.d_max).max(self.d_min - (d + self.spread)) + self.margin
+    }
+}
+
 /// The per-leg machinery: the mapper core, the constraints and a row buffer.
 struct Prober<'c, 'a> {
     core: &'c MapperCore<'a>,
     cons: &'c Constraints,
     rows: Vec<f64>,
+    shells: [ReachShell; 2],
 }
 
 impl Prober<'_, '_> {
@@ -497,15 +607,30 @@ impl Prober<'_, '_> {
         i: usize,
     ) -> Result<([Joints; 2], [f64; 2], Probe, crate::mapping::Commanded), MapError> {
         let cmd = self.core.commanded(x, i)?;
-        let poses = [cmd.t_g_c, cmd.t_g_t];
+        let k = self.solve_ik(&[cmd.t_g_c, cmd.t_g_t], i, false)?;
+        Ok((k.q, k.reach, k.lower, cmd))
+    }
+
+    /// IK of both robots for EE poses `[GP12₁, GP12₂]` at leg sample `i`, GP12₂ first; with
+    /// `early_exit`, GP12₁ is not solved when GP12₂'s rows already fail (then
+    /// [`Kinematic::complete`] is false and the bound is GP12₂'s alone, still a lower bound).
+    fn solve_ik(
+        &self,
+        poses: &[Isometry3<f64>; 2],
+        i: usize,
+        early_exit: bool,
+    ) -> Result<Kinematic, MapError> {
         let branches = self.core.branches();
-        let mut q = [[0.0; 6]; 2];
-        let mut reach = [0.0; 2];
-        let mut lower = Probe {
-            worst: f64::NEG_INFINITY,
-            binding: Binding::Reach,
+        let mut k = Kinematic {
+            q: [[0.0; 6]; 2],
+            reach: [0.0; 2],
+            lower: Probe {
+                worst: f64::NEG_INFINITY,
+                binding: Binding::Reach,
+            },
+            complete: true,
         };
-        for robot in Robot::BOTH {
+        for robot in [Robot::Target, Robot::Camera] {
             let r = robot.index();
             let sol = ik(
                 &self.core.robots()[r],
@@ -520,18 +645,22 @@ impl Prober<'_, '_> {
                 robot,
                 error,
             })?;
-            q[r] = sol.q;
-            centre_turns(&mut q[r], &self.core.robots()[r].limits);
-            reach[r] = sol.reach_margin;
-            let (w, family) = self.cons.kinematic_worst(robot, &sol.q, sol.reach_margin);
-            if w > lower.worst {
-                lower = Probe {
+            k.q[r] = sol.q;
+            centre_turns(&mut k.q[r], &self.core.robots()[r].limits);
+            k.reach[r] = sol.reach_margin;
+            let (w, family) = self.cons.kinematic_worst(robot, &k.q[r], sol.reach_margin);
+            if w > k.lower.worst {
+                k.lower = Probe {
                     worst: w,
                     binding: Binding::of(family, [false; 2]),
                 };
             }
+            if early_exit && k.lower.worst > 0.0 && robot == Robot::Target {
+                k.complete = false;
+                break;
+            }
         }
-        Ok((q, reach, lower, cmd))
+        Ok(k)
     }
 
     /// Every row at placement `x` of leg sample `i` (screened).
@@ -613,20 +742,37 @@ impl Prober<'_, '_> {
     }
 
     /// The envelope of leg sample `i` on `grid`.
-    fn sample(&mut self, points: &[X], i: usize, refine: bool) -> Result<SampleHosting, MapError> {
+    fn sample(
+        &mut self,
+        grid: &Grid,
+        cache: &GridCache,
+        points: &[X],
+        i: usize,
+        refine: bool,
+    ) -> Result<SampleHosting, MapError> {
         let mut cells = CellSet::empty(points.len());
         let mut bounds: Vec<(f64, usize)> = Vec::with_capacity(points.len());
         let mut best: Option<(Probe, [f64; 2])> = None;
         let better = |p: &Probe, best: &Option<(Probe, [f64; 2])>| {
             best.as_ref().is_none_or(|b| p.worst < b.0.worst)
         };
+        let frame = SampleFrame::new(self.core, i);
         for (c, x) in points.iter().enumerate() {
-            let (q, reach, lower, cmd) = self.kinematic(x, i)?;
-            if lower.worst > 0.0 {
-                bounds.push((lower.worst, c));
+            let poses = frame.poses(cache, grid, c);
+            let shell = self.shells[Robot::Target]
+                .bound(&poses[Robot::Target.index()])
+                .max(self.shells[Robot::Camera].bound(&poses[Robot::Camera.index()]));
+            if shell > 0.0 {
+                bounds.push((shell, c));
                 continue;
             }
-            let p = self.complete(&q, &reach, &cmd, i, false)?;
+            let k = self.solve_ik(&poses, i, true)?;
+            if k.lower.worst > 0.0 {
+                bounds.push((k.lower.worst, c));
+                continue;
+            }
+            let cmd = self.core.commanded(x, i)?;
+            let p = self.complete(&k.q, &k.reach, &cmd, i, false)?;
             if p.worst <= 0.0 {
                 cells.insert(c);
             }
@@ -651,7 +797,12 @@ impl Prober<'_, '_> {
                 break;
             }
             let x = points[c];
-            let p = self.full(&x, i, false)?;
+            // The bound may be GP12₂'s alone: both robots' bound first, then every row.
+            let (q, reach, lower, cmd) = self.kinematic(&x, i)?;
+            if best.as_ref().is_some_and(|b| lower.worst >= b.0.worst) {
+                continue;
+            }
+            let p = self.complete(&q, &reach, &cmd, i, false)?;
             if better(&p, &best) {
                 best = Some((p, [x[0], x[2]]));
             }
@@ -705,8 +856,8 @@ fn refine_settings() -> SqpSettings {
     }
 }
 
-/// One sample's feasibility problem for the SQP: no cost, every row (exact distances), x₂
-/// held at 0 (its bounds pinched to ±1e-12 rad/s).
+/// One sample's feasibility problem for the SQP: no cost, every row (exact distances) backed
+/// off by the SQP's feasibility tolerance, x₂ held at 0 (its bounds pinched to ±1e-12 rad/s).
 struct SampleProblem<'p, 'c, 'a> {
     prober: &'p mut Prober<'c, 'a>,
     sample: usize,
@@ -733,7 +884,11 @@ impl Problem for SampleProblem<'_, '_, '_> {
     fn eval(&mut self, x: &X, c: &mut [f64]) -> Result<f64, EvalError> {
         let x = [x[0], 0.0, x[2]];
         self.prober.full(&x, self.sample, true)?;
-        c.copy_from_slice(&self.prober.rows);
+        // Backed off by the SQP's tolerance, so that its feasible points are feasible.
+        let backoff = refine_settings().feasibility_tolerance;
+        for (c, r) in c.iter_mut().zip(&self.prober.rows) {
+            *c = r + backoff;
+        }
         Ok(0.0)
     }
 }
@@ -791,6 +946,7 @@ pub fn envelope(
             [p[0], 0.0, p[1]]
         })
         .collect();
+    let cache = GridCache::new(&grid, facility);
     let cores = legs
         .iter()
         .map(|leg| {
@@ -819,15 +975,18 @@ pub fn envelope(
                     core,
                     cons,
                     rows: vec![0.0; cons.rows_per_sample()],
+                    shells: core
+                        .robots()
+                        .map(|r| ReachShell::new(&r, facility.margins.distance_m)),
                 };
                 (a..b)
                     .map(|i| {
-                        prober.sample(&points, i, settings.refine).map_err(|error| {
-                            EnvelopeError::Leg {
+                        prober
+                            .sample(&grid, &cache, &points, i, settings.refine)
+                            .map_err(|error| EnvelopeError::Leg {
                                 leg: legs[l].id,
                                 error,
-                            }
-                        })
+                            })
                     })
                     .collect()
             })

@@ -261,3 +261,17 @@ pub fn families() -> Vec<Spec> {
         spec(orbit(1800.0, 135.0), 30.0, 12.0, 300.0),
     ]
 }
+
+/// A long mission for run-time measurements: 70 days of a circular orbit of 1.75 km inclined
+/// by 60°, phase 90° at the start, sampled every 300 s — 20,161 samples.
+pub fn seventy_days() -> Spec {
+    Spec {
+        motion: Motion::Orbit {
+            radius_m: 1750.0,
+            inclination_deg: 60.0,
+        },
+        phase_deg: 90.0,
+        duration_s: 70.0 * 86_400.0,
+        step_s: 300.0,
+    }
+}
