@@ -71,7 +71,7 @@
 //!
 //! # Scaling
 //! r′ = δ_L r, v′ = δ_L/δ_T v, t′ = δ_T (t − t_0), ω′ = ω/δ_T (Buckingham, sec. 2.3.2).
-//! δ_L = [`PreprocessSettings::length_scale`] (default 1/3000); δ_T from [`TimeScale`]: a fixed factor
+//! δ_L = [`PreprocessSettings::length_scale`] (default 1/2000); δ_T from [`TimeScale`]: a fixed factor
 //! (default 1/60: one mission minute per facility second) or, per leg, a target facility duration.
 
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
@@ -117,7 +117,7 @@ impl TimeScale {
 }
 
 /// Pre-processing settings. Defaults: threshold from [`default_manoeuvre_threshold`],
-/// [`AttitudeMode::Auto`], δ_L = 1/3000, δ_T = 1/60, overlap 1.
+/// [`AttitudeMode::Auto`], δ_L = 1/2000, δ_T = 1/60, overlap 1.
 ///
 /// JSON (serde; a missing field takes its default, an unknown one is refused):
 /// `{"manoeuvre_threshold": null, "attitude": "auto", "length_scale": 0.0005,
@@ -142,7 +142,7 @@ impl Default for PreprocessSettings {
         PreprocessSettings {
             manoeuvre_threshold: None,
             attitude: AttitudeMode::Auto,
-            length_scale: 1.0 / 3000.0,
+            length_scale: 1.0 / 2000.0,
             time_scale: TimeScale::Factor(1.0 / 60.0),
             hemisphere_overlap: 1,
         }

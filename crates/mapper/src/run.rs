@@ -69,7 +69,7 @@ pub struct MapSettings {
 }
 
 impl Default for MapSettings {
-    /// The defaults of `raffaello-map map`: δ_L = 1/3000, δ_T = 1/60, 10 s between legs.
+    /// The defaults of `raffaello-map map`: δ_L = 1/2000, δ_T = 1/60, 10 s between legs.
     fn default() -> Self {
         MapSettings {
             preprocess: PreprocessSettings::default(),

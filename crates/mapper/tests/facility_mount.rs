@@ -70,14 +70,14 @@ fn the_body_touches_the_support_end_at_any_scale() {
             }
         }
     }
-    // At the embedded 1/3000 the mount is the one the facility always had.
+    // At the embedded 1/2000 the pole seats on the support's end: 0.12 m + 104.5 m / 2000.
     let f = Facility::raffaello();
     let z = f
         .robot(Robot::Target, Hemisphere::North)
         .t_j6_ee
         .translation
         .z;
-    assert!((z - 0.154_833_333_333_333_3).abs() < 1e-15, "{z}");
+    assert!((z - 0.172_25).abs() < 1e-15, "{z}");
 }
 
 #[test]
@@ -128,7 +128,7 @@ fn the_file_prints_the_seated_mount_and_reads_it_back() {
 
 #[test]
 fn a_stated_mount_off_the_seat_is_refused_naming_the_key() {
-    let text = Facility::raffaello().to_toml();
+    let text = at_scale(1.0 / 3000.0).to_toml();
     let stale = "face_a_xyz_m = [0.0, 0.0, 0.15483333333333332]";
     assert!(text.contains(stale));
     // The case: a file at 1/2000 keeping the 1/3000 mount: the pole 17.4 mm inside
@@ -182,7 +182,7 @@ fn a_stated_mount_off_the_seat_is_refused_naming_the_key() {
     assert!(typed_off < MOUNT_TOLERANCE_M, "{typed_off}");
     assert_eq!(
         Facility::from_toml_str(&typed, "lab.toml").unwrap(),
-        Facility::raffaello()
+        at_scale(1.0 / 3000.0)
     );
 }
 

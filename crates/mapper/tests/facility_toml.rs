@@ -30,7 +30,7 @@ fn thesis_values() {
     assert_eq!(f.camera.height_px, 966);
     assert!((f.camera.fx_px - 2_133.333_333).abs() < 1e-3);
     let a = f.mockup.semi_axes();
-    assert!((a - Vector3::new(267.5, 147.0, 104.5) / 3000.0).norm() < 1e-15);
+    assert!((a - Vector3::new(267.5, 147.0, 104.5) / 2000.0).norm() < 1e-15);
     assert_eq!(f.bounds.x3, [0.2, 1.0]);
 }
 

@@ -158,10 +158,9 @@ fn results_are_bit_identical_for_one_and_two_threads() {
 #[test]
 fn rescue_seeds_never_worsen_a_leg_and_rescue_some() {
     // The grid-seeded rescue only replaces the thesis start's result by a better one. On the
-    // embedded mission, whole legs 3, 9 and 10 end infeasible (or at the iteration limit)
+    // morning-side fixture, whole legs 3, 9 and 10 end infeasible (or at the iteration limit)
     // from the thesis start alone and converge from a grid seed.
-    let legs = mission_legs();
-    let f = Facility::raffaello();
+    let (f, legs) = crate::fixtures::setup();
     let no_rescue = SolveSettings {
         multistart: raffaello_mapper::optimise::legs::Multistart {
             rescue_seeds: 0,

@@ -11,6 +11,7 @@ mod cost_aggregation;
 mod facility_layout;
 mod facility_mount;
 mod facility_toml;
+mod fixtures;
 mod legs_certify;
 mod legs_grid;
 mod legs_solve;

@@ -231,10 +231,10 @@ fn sun_oem_interpolates_between_samples() {
     }
 }
 
-/// The scenario is designed for the facility: the lamp beam is at right angles to the line
-/// between the robots, so phase angles far from 90° cannot be hosted. Keep them in a band.
+/// The scenario is not shaped for any facility: the spacecraft goes once round the target, so
+/// the phase angle runs from near the Sun line to behind the target.
 #[test]
-fn phase_angle_stays_in_the_facility_band() {
+fn phase_angle_spans_the_orbit() {
     let m = itokawa::mission();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in &m.samples {
@@ -249,7 +249,7 @@ fn phase_angle_stays_in_the_facility_band() {
         hi = hi.max(phase);
     }
     assert!(
-        lo > 45.0 && hi < 135.0,
+        lo < 20.0 && hi > 160.0,
         "phase angle spans {lo:.1}°..{hi:.1}°"
     );
 }

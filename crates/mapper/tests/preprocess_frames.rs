@@ -298,11 +298,11 @@ fn leg_duration_time_scale() {
     assert!((leg.samples.last().unwrap().t - 300.0).abs() < 1e-9);
     let dt = leg.scaling.delta_t;
     assert!((dt - 300.0 / (199.0 * 90.0)).abs() < 1e-15);
-    assert_eq!(leg.scaling.delta_l, 1.0 / 3000.0);
+    assert_eq!(leg.scaling.delta_l, 1.0 / 2000.0);
     let v = leg.samples[10].v_s;
     let raw = leg.samples[10].r_s_n * m.samples[10].v_n
         - leg.samples[10]
             .w_s_n
             .cross(&(leg.samples[10].r_s_n * m.samples[10].r_n));
-    assert!((v - raw * (1.0 / 3000.0) / dt).norm() < 1e-15);
+    assert!((v - raw * (1.0 / 2000.0) / dt).norm() < 1e-15);
 }

@@ -32,21 +32,13 @@ use raffaello_mapper::mapping::eval::LegEval;
 use raffaello_mapper::mapping::{max_joint_step, MapperCore};
 use raffaello_mapper::optimise::legs::downsample_indices;
 use raffaello_mapper::placement::X;
-use raffaello_mapper::preprocess::{legs, PreprocessSettings};
 use raffaello_mapper::validation::validate_leg;
 
 const T_AXIS: usize = 5;
 const TAU: f64 = core::f64::consts::TAU;
 
 fn setup() -> (Facility, Vec<Leg>) {
-    let f = Facility::raffaello();
-    let pre = PreprocessSettings {
-        length_scale: f.mockup.delta_l,
-        ..PreprocessSettings::default()
-    };
-    let l = legs(raffaello_mapper::mission::itokawa::mission(), &pre)
-        .expect("embedded mission pre-processes");
-    (f, l)
+    crate::fixtures::setup()
 }
 
 /// What the verifier's checks report for a joint plan.

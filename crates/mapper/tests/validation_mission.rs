@@ -1,6 +1,7 @@
-//! Validation (thesis sec. 2.3.4, issue 3) on the real embedded Itokawa mission: the mission
-//! is pre-processed into legs exactly as `raffaello-map` does with no input (default
-//! [`PreprocessSettings`] at the facility's δ_L, `Facility::raffaello()`), every one of its 12 legs
+//! Validation (thesis sec. 2.3.4, issue 3) on the embedded Itokawa scenario steered to the
+//! morning side ([`crate::fixtures`]): the mission is pre-processed into legs as `raffaello-map`
+//! does (default [`PreprocessSettings`] at the fixture's δ_L = 1/3000, `Facility::raffaello()`
+//! with the mock-up at that scale), every one of its 12 legs
 //! (both hemispheres, so both mock-up faces, the longest leg included) is mapped at a fixed x
 //! where both robots reach every sample, and the validation targets are asserted:
 //!
@@ -56,16 +57,7 @@ struct Case {
 /// (crates/cli/src/config.rs: `PreprocessSettings { length_scale: facility δ_L, time_scale: default }`).
 fn setup() -> &'static (Facility, Vec<Leg>) {
     static S: OnceLock<(Facility, Vec<Leg>)> = OnceLock::new();
-    S.get_or_init(|| {
-        let f = Facility::raffaello();
-        let pre = PreprocessSettings {
-            length_scale: f.mockup.delta_l,
-            ..PreprocessSettings::default()
-        };
-        let l = legs(raffaello_mapper::mission::itokawa::mission(), &pre)
-            .expect("embedded mission pre-processes");
-        (f, l)
-    })
+    S.get_or_init(crate::fixtures::setup)
 }
 
 /// Largest reach margin over both robots and every sample, or `None` when the evaluation
@@ -143,7 +135,7 @@ fn cases() -> &'static [Case] {
 fn selection_covers_both_hemispheres_faces_and_the_longest_leg() {
     let (f, ls) = setup();
     let c = cases();
-    assert_eq!(ls.len(), 12, "the embedded mission gives 12 legs");
+    assert_eq!(ls.len(), 12, "the fixture mission gives 12 legs");
     assert_eq!(c.len(), ls.len(), "every leg is validated");
     for h in [Hemisphere::North, Hemisphere::South] {
         assert!(c.iter().any(|c| c.leg.hemisphere == h), "{h:?}");
@@ -210,7 +202,7 @@ fn trajectory_is_reconstructed_from_fk_on_every_leg() {
 #[test]
 fn plan_matches_the_original_mission_in_real_units() {
     let (f, _) = setup();
-    let m = raffaello_mapper::mission::itokawa::mission();
+    let m = crate::fixtures::morning_mission();
     let mut worst_v: f64 = 0.0;
     for c in cases() {
         let id = c.leg.id;
@@ -386,7 +378,7 @@ fn robotics_errors_shrink_at_second_order_with_the_mission_sampling() {
     // same pre-processing: IVK-vs-central and integrated-vs-IK errors of the GP12₁ grow ~4×
     // (the pre-processing's twist and the validation's differences are both second order).
     let (f, ls) = setup();
-    let mut coarse = raffaello_mapper::mission::itokawa::mission().clone();
+    let mut coarse = crate::fixtures::morning_mission().clone();
     coarse.samples = coarse.samples.iter().step_by(2).cloned().collect();
     let pre = PreprocessSettings {
         length_scale: f.mockup.delta_l,
@@ -558,7 +550,7 @@ fn summary_of_the_worst_errors() {
 }
 
 /// Velocities rebuilt from the joint states alone — gp12-kin FK and `J(q) q̇` of both robots,
-/// none of the validation module — against the embedded mission's own truth: its ᴺr, ᴺv
+/// none of the validation module — against the fixture mission's own truth: its ᴺr, ᴺv
 /// samples and the analytic uniform spin of Itokawa (ᴺω_T/N = spin rate × pole), so
 /// ᵀv = R_T/N (ᴺv − ᴺω_T/N × ᴺr). Target (issue 10): ≤ 1e-12 relative.
 #[test]
@@ -566,7 +558,7 @@ fn plan_velocity_in_t_matches_the_analytic_spin_truth() {
     use gp12_kin::{fk, jacobian};
     use nalgebra::{Vector3, Vector6};
     let (f, _) = setup();
-    let m = raffaello_mapper::mission::itokawa::mission();
+    let m = crate::fixtures::morning_mission();
     let w_n_t = raffaello_mapper::mission::itokawa::pole_n().into_inner()
         * raffaello_mapper::mission::itokawa::spin_rate();
     let mut worst: f64 = 0.0;
@@ -613,7 +605,7 @@ fn plan_velocity_in_t_matches_the_analytic_spin_truth() {
 #[test]
 fn validation_against_the_mission_truth_is_exact() {
     let (f, _) = setup();
-    let m = raffaello_mapper::mission::itokawa::mission();
+    let m = crate::fixtures::morning_mission();
     let mut worst: [f64; 2] = [0.0; 2];
     for c in cases() {
         let id = c.leg.id;

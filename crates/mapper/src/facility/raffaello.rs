@@ -257,8 +257,8 @@ impl CameraModel {
 
 const MOCKUP_NOTES: &[Note] = &[
     Note::table(
-        "Itokawa semi-axes (535 x 294 x 209 m); delta_l = 1/3000 (assumption, thesis\n\
-         uses 1/669 for the hardware mock-up and 1/2000 in simulation). {T} z = spin axis\n\
+        "Itokawa semi-axes (535 x 294 x 209 m); delta_l = 1/2000 (the thesis' simulation\n\
+         scale; its hardware mock-up is 1/669). {T} z = spin axis\n\
          along the J6 axis of GP12_2 (sec. 2.3.2). Face A (northern legs): support at the\n\
          -z pole; face B (southern legs): support at the +z pole. Support size and face\n\
          orientations are assumptions.",
@@ -284,12 +284,12 @@ const MOCKUP_NOTES: &[Note] = &[
     ),
 ];
 
-/// The Itokawa mock-up at δ_L = 1/3000 on a 0.12 m support.
+/// The Itokawa mock-up at δ_L = 1/2000 (the thesis' simulation scale) on a 0.12 m support.
 fn mockup() -> Mockup {
     Mockup {
         name: "25143 Itokawa".to_owned(),
         body_semi_axes_m: [267.5, 147.0, 104.5],
-        delta_l: 1.0 / 3000.0,
+        delta_l: 1.0 / 2000.0,
         face_a_rpy_deg: [0.0, 0.0, 0.0],
         face_b_rpy_deg: [180.0, 0.0, 0.0],
         support_radius_m: 0.02,

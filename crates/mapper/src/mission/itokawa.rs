@@ -25,10 +25,12 @@
 //!   (26–38 h), a second bound arc at ≈ 0.03 m/s (38–52 h, negative energy), and two faster flybys
 //!   at ≈ 0.14 m/s (52–72 h). Arcs 2–6 are targeted (Newton shooting on the propagated arc) to
 //!   waypoints on the other side of the equatorial plane, so every arc crosses it once, well inside
-//!   the arc: 6 crossings (≈ 8.7, 19.3, 31.3, 46.8, 56.6, 66.8 h) and 12 legs of 184–352 samples
-//!   after slicing with the default settings. The spacecraft stays between 1.5 km and 6 km from
-//!   the centre — inside the 1.5–6 km band we keep (the facility hosts 0.5–2.0 m camera–target
-//!   distances at the default δ_L = 1/3000; the issue allows 1–7 km) — which a test checks.
+//!   the arc: 6 crossings (≈ 8.7, 19.7, 30.8, 46.6, 57.3, 66.4 h) and 12 legs of 178–348 samples
+//!   after slicing with the default settings. The waypoints take the spacecraft once round the
+//!   target, so the phase angle runs from about 10° to 178°, and it stays between 2.0 km and
+//!   3.8 km from the centre (a test checks 1.5–6 km): 1.0–1.9 m at the default δ_L = 1/2000.
+//!   Which of it a facility can host is for the hosting envelope to say
+//!   ([`crate::envelope`]); the scenario is not shaped to any lamp pose.
 //!
 //! Deterministic (plain f64 arithmetic, no randomness); built on first use and cached.
 
@@ -67,15 +69,16 @@ const DEG: f64 = std::f64::consts::PI / 180.0;
 /// Waypoints in {E} as (radius m, longitude deg, latitude deg), reached at the end of each
 /// targeted arc (the next manoeuvre time, or the end of the mission).
 ///
-/// The Sun lies near {E} longitude 127° over the mission; the waypoints keep the spacecraft on
-/// the morning side, between longitudes 0° and 60°, so the phase angle stays between about 60°
-/// and 130°: the band the facility's lamp (beam at right angles to the robot line) can host.
+/// The Sun lies near {E} longitude 127° over the mission; the waypoints walk the spacecraft
+/// once round the target (longitudes 80°, 150°, 165°, 260°, 10°), so the phase angle runs over
+/// the whole range its orbit gives, from about 10° (near the Sun line) to about 178° (behind the
+/// target), whether or not a facility can host it.
 const WAYPOINTS: [(f64, f64, f64); 5] = [
-    (4200.0, 45.0, 10.0),
-    (3000.0, 60.0, -18.0),
-    (2700.0, 45.0, 12.0),
-    (4500.0, 15.0, -8.0),
-    (3500.0, 50.0, 12.0),
+    (3600.0, 80.0, 10.0),
+    (3000.0, 150.0, -18.0),
+    (2800.0, 165.0, 12.0),
+    (3800.0, 260.0, -8.0),
+    (3200.0, 10.0, 12.0),
 ];
 
 /// The embedded mission (built on first call, then cached).
@@ -225,6 +228,14 @@ fn spherical(r: f64, lon_deg: f64, lat_deg: f64) -> Vector3<f64> {
 
 /// Builds the mission from scratch (what [`mission`] caches).
 pub fn build() -> Mission {
+    with_waypoints(&WAYPOINTS)
+}
+
+/// The same scenario (start arc, manoeuvre times, dynamics, Sun) steered to other
+/// `waypoints` (radius m, {E} longitude deg, {E} latitude deg; one per targeted arc, reached at
+/// the next manoeuvre time or the end of the mission): [`build`] is this at the embedded
+/// waypoints. Variants for tests and studies of the phase angle.
+pub fn with_waypoints(waypoints: &[(f64, f64, f64); 5]) -> Mission {
     let r_n_e = r_n_e();
     // Arc 0: near-circular bound arc, 70° inclined, starting at latitude +22° heading south.
     let r0 = spherical(2400.0, 0.0, 22.0);
@@ -242,7 +253,7 @@ pub fn build() -> Mission {
     for arc in 0..bounds.len() - 1 {
         let (ta, tb) = (bounds[arc], bounds[arc + 1]);
         if arc > 0 {
-            let (rad, lon, lat) = WAYPOINTS[arc - 1];
+            let (rad, lon, lat) = waypoints[arc - 1];
             v = shoot(r, spherical(rad, lon, lat), tb - ta);
             // The sample at the manoeuvre carries the post-manoeuvre state.
             if let Some(last) = e_states.last_mut() {
