@@ -596,6 +596,10 @@ struct Prober<'c, 'a> {
     cons: &'c Constraints,
     rows: Vec<f64>,
     shells: [ReachShell; 2],
+    /// The off-grid placement the refinement found for a sample (leg index, x₁, x₃): the
+    /// next sample tries it before its own SQP. Consecutive samples of a block only, so the
+    /// result does not depend on how blocks are spread over threads.
+    carried: Option<(usize, [f64; 2])>,
 }
 
 impl Prober<'_, '_> {
@@ -814,24 +818,8 @@ impl Prober<'_, '_> {
             },
             [points[0][0], points[0][2]],
         ));
-        // The SQP from the best cell: a local minimiser of the violation, or a feasible point
-        // in a region narrower than a cell.
-        if p.worst < REFINE_BELOW && refine {
-            let x0 = [at[0], 0.0, at[1]];
-            let report = {
-                let mut problem = SampleProblem {
-                    prober: self,
-                    sample: i,
-                };
-                sqp::solve(&mut problem, &x0, &refine_settings())
-            };
-            if let Ok(r) = report {
-                let q = self.full(&r.x, i, false)?;
-                if q.worst < p.worst {
-                    p = q;
-                    at = [r.x[0], r.x[2]];
-                }
-            }
+        if refine {
+            (p, at) = self.refine(i, p, at)?;
         }
         Ok(SampleHosting {
             worst: p.worst,
@@ -842,10 +830,61 @@ impl Prober<'_, '_> {
     }
 }
 
-/// A sample whose best cell violates a row by this much or more (rad, rad/s or m) is not
-/// refined: a cell (10° of x₁, a ninth of x₃'s range) moves the rows by more than this only
-/// where they are steep, and the SQP would spend its iterations for nothing.
-const REFINE_BELOW: f64 = 0.3;
+impl Prober<'_, '_> {
+    /// The sample no cell hosts, off the grid: first the placement the previous sample's
+    /// refinement found (consecutive samples move little), then the SQP from the better of it
+    /// and the best cell `at` (violation `p`) — a local minimiser of the violation, or a
+    /// feasible point in a region narrower than a cell. Skipped when `p` violates a row by
+    /// [`REFINE_BELOW`] or more.
+    fn refine(
+        &mut self,
+        i: usize,
+        mut p: Probe,
+        mut at: [f64; 2],
+    ) -> Result<(Probe, [f64; 2]), MapError> {
+        if p.worst >= REFINE_BELOW {
+            return Ok((p, at));
+        }
+        if let Some((prev, x)) = self.carried.take() {
+            if prev + 1 == i {
+                let q = self.full(&[x[0], 0.0, x[1]], i, false)?;
+                if q.worst <= 0.0 {
+                    self.carried = Some((i, x));
+                    return Ok((q, x));
+                }
+                if q.worst < p.worst {
+                    (p, at) = (q, x);
+                }
+            }
+        }
+        let x0 = [at[0], 0.0, at[1]];
+        let report = {
+            let mut problem = SampleProblem {
+                prober: self,
+                sample: i,
+            };
+            sqp::solve(&mut problem, &x0, &refine_settings())
+        };
+        if let Ok(r) = report {
+            let q = self.full(&r.x, i, false)?;
+            if q.worst < p.worst {
+                p = q;
+                at = [r.x[0], r.x[2]];
+            }
+        }
+        if p.worst <= 0.0 {
+            self.carried = Some((i, at));
+        }
+        Ok((p, at))
+    }
+}
+
+/// A sample whose best cell (or carried placement) violates a row by this much or more
+/// (rad, rad/s or m) is not refined. On the 70-day mission at 1/2000 every sample the SQP
+/// made feasible had started below 0.01 (212 of 373 there; none of the 3,400 from 0.01 to
+/// 0.3): the SQP finds feasible pockets narrower than a cell, not placements far from the
+/// best one. The threshold keeps a factor of three over that.
+const REFINE_BELOW: f64 = 0.03;
 
 /// The SQP of a sample no cell hosts: few iterations, feasibility only.
 fn refine_settings() -> SqpSettings {
@@ -978,6 +1017,7 @@ pub fn envelope(
                     shells: core
                         .robots()
                         .map(|r| ReachShell::new(&r, facility.margins.distance_m)),
+                    carried: None,
                 };
                 (a..b)
                     .map(|i| {
