@@ -52,6 +52,9 @@ pub(crate) struct Args {
 pub(crate) enum Command {
     /// Map a mission onto the facility and write the plan (the default command).
     Map(MapArgs),
+    /// Which mission samples the facility can host at all, and which constraint families bind
+    /// where it cannot (or, with --scan-scale, the hostable share against the length scale).
+    Envelope(EnvelopeArgs),
     /// Re-check every sample of a plan, and the motion between samples, against the limits.
     Verify(VerifyArgs),
     /// Summarise a plan: legs, durations, samples, solution x, statuses, scales, inputs.
@@ -192,8 +195,63 @@ fn parse_number(s: &str) -> Result<f64, String> {
         .map_err(|_| format!("`{s}` is not a number"))
 }
 
-fn parse_length_scale(s: &str) -> Result<Scale, String> {
-    in_range(scale_value(s)?, range::LENGTH_SCALE, "").map(Scale)
+/// `--length-scale`: a scale, or the search for one.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum LengthScaleArg {
+    /// This delta_L.
+    Fixed(f64),
+    /// `auto` (`None`: the default search) or `auto:LIST`.
+    Auto(Option<Vec<f64>>),
+}
+
+/// A comma-separated list of length scales (`1/669,1/2000,0.0005`).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct ScaleList(pub(crate) Vec<f64>);
+
+/// One length scale in [`range::LENGTH_SCALE`].
+fn length_scale_value(s: &str) -> Result<f64, String> {
+    in_range(scale_value(s)?, range::LENGTH_SCALE, "")
+}
+
+/// `1/669,1/2000,0.0005`: at least one scale, each checked; the message names the bad entry.
+fn parse_scale_list(s: &str) -> Result<ScaleList, String> {
+    let v = s
+        .split(',')
+        .map(|e| {
+            let e = e.trim();
+            if e.is_empty() {
+                return Err(format!(
+                    "`{s}` has an empty entry (expected scales separated by commas, e.g. \
+                     1/669,1/2000)"
+                ));
+            }
+            length_scale_value(e).map_err(|m| format!("entry `{e}`: {m}"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(ScaleList(v))
+}
+
+fn parse_length_scale(s: &str) -> Result<LengthScaleArg, String> {
+    let t = s.trim();
+    if t.eq_ignore_ascii_case("auto") {
+        return Ok(LengthScaleArg::Auto(None));
+    }
+    if let Some(list) = t.strip_prefix("auto:") {
+        return parse_scale_list(list).map(|l| LengthScaleArg::Auto(Some(l.0)));
+    }
+    length_scale_value(t)
+        .map(LengthScaleArg::Fixed)
+        .map_err(|m| format!("{m} (expected a scale such as 1/2000, auto or auto:1/669,1/2000)"))
+}
+
+/// `--min-coverage`: a share in (0, 1].
+fn parse_min_coverage(s: &str) -> Result<f64, String> {
+    let v = parse_number(s)?;
+    if v.is_finite() && v > 0.0 && v <= 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be in (0, 1], got {}", short(v)))
+    }
 }
 
 fn parse_time_scale(s: &str) -> Result<Scale, String> {
@@ -222,9 +280,10 @@ fn parse_tolerance(s: &str) -> Result<f64, String> {
     in_range(parse_number(s)?, range::TOLERANCE, "")
 }
 
-/// Options of `map`.
+/// The inputs of a run and the settings that change what can be hosted: the mission, the
+/// facility, the scales, the threads. `map` and `envelope` flatten it into their options.
 #[derive(Debug, Clone, Default, ClapArgs)]
-pub(crate) struct MapArgs {
+pub(crate) struct InputArgs {
     /// Spacecraft state relative to the target: CCSDS OEM 2.0 (KVN). Needs --aem and --sun-oem.
     #[arg(long, value_name = "FILE", conflicts_with = "csv", requires_all = ["aem", "sun_oem"])]
     pub(crate) oem: Option<PathBuf>,
@@ -247,9 +306,18 @@ pub(crate) struct MapArgs {
     #[arg(long, value_name = "FILE")]
     pub(crate) facility: Option<PathBuf>,
     /// Length scale delta_L (mock-up size / real size), e.g. 1/2000 or 0.0005; in [1e-9, 1].
+    /// `auto`: the largest delta_L whose hostable share reaches --min-coverage, searched on
+    /// delta_L = 1/N, N from 100 to 100,000 (6 per decade, then 5 bisection steps on whole N);
+    /// `auto:1/669,1/2000,1/3000`: the largest of these that reaches it. The scale chosen is
+    /// printed, used for the run and recorded in the plan.
     #[arg(long, value_name = "SCALE", value_parser = parse_length_scale,
           allow_hyphen_values = true)]
-    pub(crate) length_scale: Option<Scale>,
+    pub(crate) length_scale: Option<LengthScaleArg>,
+    /// With --length-scale auto: the hostable share of the mission samples the chosen scale
+    /// must reach; in (0, 1]. Default 0.95.
+    #[arg(long, value_name = "F", value_parser = parse_min_coverage,
+          allow_hyphen_values = true)]
+    pub(crate) min_coverage: Option<f64>,
     /// Time scale delta_T (facility seconds per mission second), e.g. 1/60; in [1e-6, 1e3].
     #[arg(long, value_name = "SCALE", value_parser = parse_time_scale,
           conflicts_with = "leg_duration", allow_hyphen_values = true)]
@@ -259,11 +327,20 @@ pub(crate) struct MapArgs {
     #[arg(long, value_name = "SECONDS", value_parser = parse_leg_duration,
           allow_hyphen_values = true)]
     pub(crate) leg_duration: Option<f64>,
-    /// Worker threads for the leg optimisation (default: all cores; more than the cores are
-    /// clamped to the cores, with a warning). The plan is the same for any value.
+    /// Worker threads for the envelope and the leg optimisation (default: all cores; more
+    /// than the cores are clamped to the cores, with a warning). The result is the same for
+    /// any value.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..),
           allow_hyphen_values = true)]
     pub(crate) threads: Option<u16>,
+}
+
+/// Options of `map`.
+#[derive(Debug, Clone, Default, ClapArgs)]
+pub(crate) struct MapArgs {
+    /// Mission, facility, scales, threads.
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     /// Output plan file (MCAP). Written atomically: a temp file next to it, renamed over it (a
     /// symlink is followed and its target replaced; a device such as /dev/null is written in
     /// place). Must not be one of the input files.
@@ -293,6 +370,30 @@ pub(crate) struct MapArgs {
     #[arg(long)]
     pub(crate) json: bool,
     /// No progress bar, no table: only errors (and the JSON summary with --json).
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+}
+
+/// Options of `envelope`.
+#[derive(Debug, Clone, ClapArgs)]
+#[command(after_help = "\
+A mission sample is hostable when some placement holds it on its own (x1 anywhere, x3 within its
+bounds, x2 = 0) inside every limit; an unhostable sample cannot be mapped by any placement.
+Exit 0 when some sample is hostable (with --scan-scale: at some scale), 1 when none is.")]
+pub(crate) struct EnvelopeArgs {
+    /// Mission, facility, scales, threads (as for `map`).
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
+    /// Instead of one envelope: the hostable share at each length scale of LIST (e.g.
+    /// 1/669,1/2000,0.0005); without LIST at 1/500, 1/700, 1/1000, 1/1500, 1/2000, 1/3000,
+    /// 1/5000 and the facility's own scale.
+    #[arg(long, value_name = "LIST", num_args = 0..=1, require_equals = false,
+          value_parser = parse_scale_list, conflicts_with_all = ["length_scale", "min_coverage"])]
+    pub(crate) scan_scale: Option<Option<ScaleList>>,
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// No summary: only errors (and the JSON object with --json).
     #[arg(long, short)]
     pub(crate) quiet: bool,
 }
@@ -524,7 +625,9 @@ mod tests {
         assert!(parse_time_scale("abc").is_err());
         let a = Args::try_parse_from(["raffaello-map", "map", "--length-scale", "1/1000"]).unwrap();
         match a.command {
-            Some(Command::Map(m)) => assert_eq!(m.length_scale, Some(Scale(0.001))),
+            Some(Command::Map(m)) => {
+                assert_eq!(m.input.length_scale, Some(LengthScaleArg::Fixed(0.001)))
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -1,6 +1,7 @@
 //! One module per command; each exposes `run(..) -> anyhow::Result<Outcome>`.
 
 pub(crate) mod completions;
+pub(crate) mod envelope;
 pub(crate) mod export_mission;
 pub(crate) mod facility;
 pub(crate) mod fk;

@@ -2,17 +2,17 @@
 //! facility, the pre-processing and solver settings, and the record of the inputs. Nothing
 //! after this module looks at raw strings or paths of inputs.
 
-use crate::cli::MapArgs;
+use crate::cli::{InputArgs, LengthScaleArg, MapArgs};
 use crate::files::{self, Inputs};
 use anyhow::bail;
 use raffaello_mapper::facility::Facility;
 use raffaello_mapper::mission::ccsds::{Aem, Oem};
 use raffaello_mapper::mission::{Mission, ReadOptions};
-use raffaello_mapper::optimise::legs::SolveSettings;
 use raffaello_mapper::plan::InputRecord;
 use raffaello_mapper::preprocess::PreprocessSettings;
 use raffaello_mapper::preprocess::TimeScale;
 use raffaello_mapper::run::MapSettings;
+use raffaello_mapper::scale::{Candidates, DEFAULT_MIN_COVERAGE};
 use std::path::Path;
 
 /// Everything `map` needs, loaded and validated.
@@ -23,8 +23,11 @@ pub(crate) struct MapConfig {
     /// The facility as loaded ([`raffaello_mapper::run::map`] takes its mock-up at the run's
     /// length scale).
     pub(crate) facility: Facility,
-    /// The run's settings.
+    /// The run's settings (with `--length-scale auto`, at the facility's scale until
+    /// [`crate::hosting::resolve`] sets the chosen one).
     pub(crate) settings: MapSettings,
+    /// `--length-scale auto`, if given.
+    pub(crate) auto_scale: Option<AutoScale>,
     /// Input files and their hashes, for the plan's metadata.
     pub(crate) inputs: Vec<InputRecord>,
     /// The input files read, which no output may replace.
@@ -80,6 +83,50 @@ pub(crate) fn load_facility_into(
     }
 }
 
+/// `--length-scale auto`: what the search may choose from and the share it must reach.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct AutoScale {
+    /// The candidates.
+    pub(crate) candidates: Candidates,
+    /// `--min-coverage`.
+    pub(crate) min_coverage: f64,
+}
+
+/// Read the mission the input flags name (the embedded one without any), recording the files.
+fn load_mission(
+    args: &InputArgs,
+    inputs: &mut Vec<InputRecord>,
+    files: &mut Inputs,
+) -> anyhow::Result<Mission> {
+    let read_options = ReadOptions {
+        allow_implausible: args.allow_implausible,
+    };
+    let mission = if let Some(csv) = &args.csv {
+        let c = read_input("csv", "--csv", csv, inputs, files)?;
+        raffaello_mapper::mission::csv::parse_with(c.text()?, Path::new(&c.name), &read_options)?
+    } else if let (Some(oem), Some(aem), Some(sun)) = (&args.oem, &args.aem, &args.sun_oem) {
+        let o = read_input("oem", "--oem", oem, inputs, files)?;
+        let a = read_input("aem", "--aem", aem, inputs, files)?;
+        let s = read_input("sun_oem", "--sun-oem", sun, inputs, files)?;
+        let sc = Oem::parse(o.text()?, Path::new(&o.name))?;
+        let att = Aem::parse(a.text()?, Path::new(&a.name))?;
+        let sun = Oem::parse(s.text()?, Path::new(&s.name))?;
+        Mission::from_ccsds_parts_with(&sc, &att, &sun, &read_options)?
+    } else {
+        let embedded = raffaello_mapper::run::embedded_input();
+        tracing::debug!("input {}: sha256 {}", embedded.name, embedded.sha256);
+        inputs.push(embedded);
+        raffaello_mapper::mission::itokawa::mission().clone()
+    };
+    tracing::debug!(
+        "mission {}: {} samples from {}",
+        mission.name,
+        mission.samples.len(),
+        mission.epoch0
+    );
+    Ok(mission)
+}
+
 impl MapConfig {
     /// Load and check every input named by `args`.
     ///
@@ -88,63 +135,60 @@ impl MapConfig {
     /// Unreadable files, reader errors (file:line:field), facility errors (the TOML key),
     /// invalid scales.
     pub(crate) fn from_args(args: &MapArgs) -> anyhow::Result<Self> {
+        Self::load(&args.input, Some(args))
+    }
+
+    /// Load and check the inputs of a command that does not solve (`envelope`): the settings
+    /// `map` alone has (leg gap, controller rate, timings) take their defaults.
+    ///
+    /// # Errors
+    ///
+    /// As [`MapConfig::from_args`].
+    pub(crate) fn from_input(input: &InputArgs) -> anyhow::Result<Self> {
+        Self::load(input, None)
+    }
+
+    fn load(args: &InputArgs, map: Option<&MapArgs>) -> anyhow::Result<Self> {
         let mut inputs = Vec::new();
         let mut files = Inputs::default();
-        let read_options = ReadOptions {
-            allow_implausible: args.allow_implausible,
-        };
-        let mission = if let Some(csv) = &args.csv {
-            let c = read_input("csv", "--csv", csv, &mut inputs, &mut files)?;
-            raffaello_mapper::mission::csv::parse_with(
-                c.text()?,
-                Path::new(&c.name),
-                &read_options,
-            )?
-        } else if let (Some(oem), Some(aem), Some(sun)) = (&args.oem, &args.aem, &args.sun_oem) {
-            let o = read_input("oem", "--oem", oem, &mut inputs, &mut files)?;
-            let a = read_input("aem", "--aem", aem, &mut inputs, &mut files)?;
-            let s = read_input("sun_oem", "--sun-oem", sun, &mut inputs, &mut files)?;
-            let sc = Oem::parse(o.text()?, Path::new(&o.name))?;
-            let att = Aem::parse(a.text()?, Path::new(&a.name))?;
-            let sun = Oem::parse(s.text()?, Path::new(&s.name))?;
-            Mission::from_ccsds_parts_with(&sc, &att, &sun, &read_options)?
-        } else {
-            let embedded = raffaello_mapper::run::embedded_input();
-            tracing::debug!("input {}: sha256 {}", embedded.name, embedded.sha256);
-            inputs.push(embedded);
-            raffaello_mapper::mission::itokawa::mission().clone()
-        };
-        tracing::debug!(
-            "mission {}: {} samples from {}",
-            mission.name,
-            mission.samples.len(),
-            mission.epoch0
-        );
+        let mission = load_mission(args, &mut inputs, &mut files)?;
         let facility = load_facility_into(args.facility.as_deref(), &mut inputs, &mut files)?;
-        // One home for δ_L: the pre-processing settings; `map` seats the mock-up at it.
-        let length_scale = args.length_scale.map_or(facility.mockup.delta_l, |s| s.0);
+        // One home for δ_L: the pre-processing settings; `map` seats the mock-up at it. With
+        // `auto` the facility's scale stands in until the search has chosen.
+        let (length_scale, auto_scale) = match &args.length_scale {
+            None => (facility.mockup.delta_l, None),
+            Some(LengthScaleArg::Fixed(s)) => (*s, None),
+            Some(LengthScaleArg::Auto(list)) => (
+                facility.mockup.delta_l,
+                Some(AutoScale {
+                    candidates: list.clone().map_or(Candidates::Search, Candidates::List),
+                    min_coverage: args.min_coverage.unwrap_or(DEFAULT_MIN_COVERAGE),
+                }),
+            ),
+        };
+        if auto_scale.is_none() && args.min_coverage.is_some() {
+            bail!("--min-coverage applies to --length-scale auto only");
+        }
         let time_scale = match (args.time_scale, args.leg_duration) {
             (Some(s), _) => TimeScale::Factor(s.0),
             (None, Some(d)) => TimeScale::LegDuration(d),
             (None, None) => PreprocessSettings::default().time_scale,
         };
-        let mut solve = SolveSettings {
-            threads: args.threads.map(|n| clamp_threads(usize::from(n))),
-            ..SolveSettings::default()
-        };
-        // Pieces are certified at the rate the plan is verified at.
-        solve.certify.rate_hz = args.controller_rate;
-        let settings = MapSettings {
+        let mut settings = MapSettings {
             preprocess: PreprocessSettings {
                 length_scale,
                 time_scale,
                 ..PreprocessSettings::default()
             },
-            solve,
-            leg_gap_s: args.leg_gap,
-            record_timings: args.record_timings,
-            envelope: Default::default(),
+            ..MapSettings::default()
         };
+        settings.solve.threads = args.threads.map(|n| clamp_threads(usize::from(n)));
+        if let Some(m) = map {
+            // Pieces are certified at the rate the plan is verified at.
+            settings.solve.certify.rate_hz = m.controller_rate;
+            settings.leg_gap_s = m.leg_gap;
+            settings.record_timings = m.record_timings;
+        }
         settings.validate()?;
         raffaello_mapper::run::facility_at_length_scale(&facility, length_scale)?;
         log_settings(&settings, args);
@@ -152,6 +196,7 @@ impl MapConfig {
             mission,
             facility,
             settings,
+            auto_scale,
             inputs,
             files,
         })
@@ -175,9 +220,9 @@ impl MapConfig {
             .sum();
         let samples: usize = legs.iter().map(|l| l.samples.len()).sum();
         let states = leg_time * rate + samples as f64;
-        let scale_flag = if args.leg_duration.is_some() {
+        let scale_flag = if args.input.leg_duration.is_some() {
             "--leg-duration"
-        } else if args.time_scale.is_some() {
+        } else if args.input.time_scale.is_some() {
             "--time-scale"
         } else {
             "--time-scale (default 1/60)"
@@ -237,7 +282,7 @@ pub(crate) fn check_verify_size(
 
 /// The resolved settings of a run, at debug level: the facility and every value of
 /// [`MapSettings`] (the defaults filled in) as one JSON object.
-fn log_settings(settings: &MapSettings, args: &MapArgs) {
+fn log_settings(settings: &MapSettings, args: &InputArgs) {
     if !tracing::enabled!(tracing::Level::DEBUG) {
         return;
     }

@@ -13,6 +13,7 @@ mod cli;
 mod commands;
 mod config;
 mod files;
+mod hosting;
 mod phases;
 mod run;
 
@@ -48,6 +49,7 @@ fn run(args: cli::Args) -> anyhow::Result<Outcome> {
         Some(Command::Fk(a)) => commands::fk::run(&a, io::stdin().lock(), io::stdout().lock()),
         Some(Command::Ik(a)) => commands::ik::run(&a, io::stdin().lock(), io::stdout().lock()),
         Some(Command::Map(a)) => commands::map::run(&a),
+        Some(Command::Envelope(a)) => commands::envelope::run(&a),
         Some(Command::Verify(a)) => commands::verify::run(&a),
         Some(Command::Inspect(a)) => commands::inspect::run(&a),
         Some(Command::Facility(a)) => commands::facility::run(&a, io::stdout().lock()),

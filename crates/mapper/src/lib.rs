@@ -60,6 +60,7 @@ pub mod placement;
 pub mod plan;
 pub mod preprocess;
 pub mod run;
+pub mod scale;
 #[doc(hidden)]
 pub mod testing;
 pub mod validation;

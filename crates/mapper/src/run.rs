@@ -228,19 +228,30 @@ pub fn map(
     settings: &MapSettings,
     progress: Option<&(dyn Fn(LegProgress) + Sync)>,
 ) -> Result<MapRun, RunError> {
+    let hosted = envelope(mission, facility, settings)?;
+    map_hosted(mission, settings, hosted, progress)
+}
+
+/// The rest of [`map`] after its envelope step: solves the legs of `hosted` (the result of
+/// [`envelope`] on the same `mission` and `settings`), validates the pieces and builds the
+/// plan model. A caller that looks at the envelope before solving (to stop when nothing is
+/// hostable) calls [`envelope`] and then this, and computes the envelope once.
+///
+/// # Errors
+///
+/// [`RunError`] for invalid settings.
+pub fn map_hosted(
+    mission: &Mission,
+    settings: &MapSettings,
+    hosted: EnvelopeRun,
+    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
+) -> Result<MapRun, RunError> {
     settings.validate()?;
-    let facility = facility_at_length_scale(facility, settings.preprocess.length_scale)?;
-    let legs = preprocess::legs(mission, &settings.preprocess)?;
-    if legs.is_empty() {
-        return Err(RunError::NoLegs);
-    }
-    tracing::info!(
-        "{} legs from {} mission samples",
-        legs.len(),
-        mission.samples.len()
-    );
-    log_legs(mission, &settings.preprocess, &legs);
-    let envelope = envelope_of(mission, &facility, &legs, settings)?;
+    let EnvelopeRun {
+        facility,
+        legs,
+        envelope,
+    } = hosted;
     let outcomes = legs::solve(&facility, &legs, &settings.solve, progress);
     let pieces: Vec<Piece> = outcomes
         .into_iter()
@@ -289,6 +300,12 @@ pub fn envelope(
     if legs.is_empty() {
         return Err(RunError::NoLegs);
     }
+    tracing::info!(
+        "{} legs from {} mission samples",
+        legs.len(),
+        mission.samples.len()
+    );
+    log_legs(mission, &settings.preprocess, &legs);
     let envelope = envelope_of(mission, &facility, &legs, settings)?;
     Ok(EnvelopeRun {
         facility,

@@ -14,7 +14,8 @@
 use crate::cli::MapArgs;
 use crate::commands::verify::{self, VerifyReport};
 use crate::config::MapConfig;
-use crate::run::{map_with_progress, status_str};
+use crate::hosting::{self, Hosted};
+use crate::run::{solve_with_progress, status_str};
 use crate::Outcome;
 use raffaello_mapper::facility::Facility;
 use raffaello_mapper::leg::Hemisphere;
@@ -173,6 +174,10 @@ struct Summary<'a> {
     pieces: usize,
     /// The plan has no leg.
     empty: bool,
+    /// δ_L of the run (chosen by `--length-scale auto`, or given).
+    length_scale: f64,
+    /// What `--length-scale auto` tried and chose.
+    search: Option<raffaello_mapper::scale::ScaleChoice>,
 }
 
 impl Summary<'_> {
@@ -215,6 +220,8 @@ impl Summary<'_> {
                     "hostable": self.coverage.hostable,
                     "mapped": self.coverage.mapped,
                 },
+                "length_scale": self.length_scale,
+                "length_scale_search": hosting::search_json(self.search.as_ref()),
                 "plan": self.written.as_ref().map(|p| p.display().to_string()),
                 "bytes": self.bytes,
                 "ok": self.ok,
@@ -282,12 +289,30 @@ fn preflight(args: &MapArgs, config: &MapConfig) -> anyhow::Result<()> {
 /// Run the command.
 pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     let mut phases = crate::Phases::start();
-    let config = MapConfig::from_args(args)?;
+    let mut config = MapConfig::from_args(args)?;
     phases.done("read");
     preflight(args, &config)?;
     phases.done("check");
+    // The envelope once: `--length-scale auto` chooses the scale with it, an empty one stops
+    // the run here (one message, no plan), and the solver takes it as it is.
+    let hosted = match hosting::resolve(&mut config)? {
+        Ok(h) => h,
+        Err(message) => return Ok(Outcome::Failure(message)),
+    };
+    phases.done("envelope");
+    let length_scale = config.settings.preprocess.length_scale;
+    if hosted.run.envelope.hostable() == 0 {
+        return Ok(Outcome::Failure(hosting::nothing_hostable(
+            &hosted.run.envelope,
+            length_scale,
+        )));
+    }
+    if let (Some(c), false) = (&hosted.search, args.json || args.quiet) {
+        crate::outln!("{}", hosting::chosen_line(c))?;
+    }
+    let Hosted { run, search } = hosted;
     let show = !args.quiet && std::io::stderr().is_terminal();
-    let run = map_with_progress(&config, show)?;
+    let run = solve_with_progress(&config, run, show)?;
     tracing::info!("solved in {:.2} s", phases.elapsed_s());
     phases.done("solve");
     let (bytes, encoded) = plan::encode(&run.plan)?;
@@ -348,6 +373,8 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         report,
         coverage,
         written,
+        length_scale,
+        search,
     };
     summary.print(phases.elapsed_s())?;
     Ok(if summary.ok {

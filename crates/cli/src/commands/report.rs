@@ -655,7 +655,10 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             // The embedded mission in the facility given (or the embedded one), mapped with the
             // library as `map` would.
             let cfg = crate::config::MapConfig::from_args(&crate::cli::MapArgs {
-                facility: args.facility.clone(),
+                input: crate::cli::InputArgs {
+                    facility: args.facility.clone(),
+                    ..Default::default()
+                },
                 ..Default::default()
             })?;
             let run = crate::run::map_with_progress(&cfg, false)?;
