@@ -1,86 +1,122 @@
-//! Lamp placement search for a mission (thesis sec. 2.3.3, "Lamp": the lamp is placed by hand,
-//! its position, azimuth and elevation being the parameters an outer optimisation would tune).
-//!
-//! For every candidate lamp pose, solves all legs of the embedded Itokawa mission in the
-//! embedded facility with that lamp (the full pipeline: downsampling, rescue seeds, slicer)
-//! and prints how many leg pieces and mission samples stay infeasible. The default facility's
-//! lamp was chosen with it: the pose whose neighbours (±1.5 cm, ±1°) also map everything.
+//! Lamp placement search for a whole mission ([`raffaello_mapper::lamp::search`]): the pose of
+//! the embedded facility's `[lamp_region]` that hosts the most of the mission, compared with
+//! the facility's own lamp.
 //!
 //! ```text
-//! cargo run --release -p raffaello-mapper --example lamp_search -- \
-//!     "1.475,-1.5,1.775,90,-25" "1.475,-1.5,1.76,90,-25"
+//! cargo run --release -p raffaello-mapper --example lamp_search -- [MISSION] [OPTIONS]
 //! ```
-//! Each argument is `x,y,z,azimuth_deg,elevation_deg` (position of the aperture in {G}, metres;
-//! beam azimuth from +x towards +y and elevation above the horizontal). Without arguments, the
-//! default lamp and its ±1.5 cm / ±1° neighbours are searched.
+//! `MISSION` is `embedded` (the Itokawa mission, default) or `seventy-days`
+//! ([`raffaello_mapper::mission::generate::seventy_days`], 20,161 samples). Options:
+//! `--threads N` (default: all cores), `--length-scale X` (δ_L, default the run's),
+//! `--toml` (print the facility file with the chosen lamp).
+
+use std::time::Instant;
 
 use raffaello_mapper::facility::Facility;
-use raffaello_mapper::optimise::legs::{solve, LegStatus, SolveSettings};
+use raffaello_mapper::lamp::{self, LampScore, LampSearchSettings};
+use raffaello_mapper::mission::{generate, itokawa, Mission};
+use raffaello_mapper::run::MapSettings;
 
-fn candidate(text: &str) -> Result<[f64; 5], String> {
-    let v: Vec<f64> = text
-        .split(',')
-        .map(|t| t.trim().parse::<f64>().map_err(|e| format!("`{t}`: {e}")))
-        .collect::<Result<_, _>>()?;
-    <[f64; 5]>::try_from(v).map_err(|_| format!("`{text}`: expected x,y,z,azimuth,elevation"))
+/// The command line: mission, threads, length scale, whether to print the TOML.
+struct Args {
+    mission: String,
+    threads: Option<usize>,
+    length_scale: Option<f64>,
+    toml: bool,
+}
+
+fn args() -> Result<Args, String> {
+    let mut out = Args {
+        mission: "embedded".into(),
+        threads: None,
+        length_scale: None,
+        toml: false,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+        match a.as_str() {
+            "--threads" => {
+                let v = value("--threads")?;
+                out.threads = Some(v.parse().map_err(|e| format!("--threads {v}: {e}"))?);
+            }
+            "--length-scale" => {
+                let v = value("--length-scale")?;
+                out.length_scale = Some(parse_scale(&v)?);
+            }
+            "--toml" => out.toml = true,
+            m if !m.starts_with('-') => out.mission = m.to_owned(),
+            other => return Err(format!("unknown option {other}")),
+        }
+    }
+    Ok(out)
+}
+
+/// `0.0005` or `1/2000`.
+fn parse_scale(v: &str) -> Result<f64, String> {
+    let bad = |e: std::num::ParseFloatError| format!("--length-scale {v}: {e}");
+    match v.split_once('/') {
+        Some((a, b)) => {
+            Ok(a.trim().parse::<f64>().map_err(bad)? / b.trim().parse::<f64>().map_err(bad)?)
+        }
+        None => v.parse().map_err(bad),
+    }
+}
+
+fn line(name: &str, s: &LampScore) {
+    let p = &s.pose;
+    println!(
+        "{name:8} x {:.4} y {:.4} z {:.4} m, azimuth {:.2}°, elevation {:.2}° | hostable {} \
+         ({:.2} %) | mapped {} ({:.2} %) | cost {:.4}",
+        p.position_m[0],
+        p.position_m[1],
+        p.position_m[2],
+        p.azimuth_deg,
+        p.elevation_deg,
+        s.hostable,
+        100.0 * s.hostable_share(),
+        s.mapped,
+        100.0 * s.mapped_share(),
+        s.cost
+    );
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let base = Facility::raffaello();
-    let mut candidates: Vec<[f64; 5]> = std::env::args()
-        .skip(1)
-        .map(|a| candidate(&a))
-        .collect::<Result<_, _>>()?;
-    if candidates.is_empty() {
-        let p = base.lamp.position_m;
-        let b = base.lamp.beam;
-        let az = b[1].atan2(b[0]).to_degrees();
-        let el = b[2].asin().to_degrees();
-        let c = [p[0], p[1], p[2], az, el];
-        candidates.push(c);
-        for (k, d) in [(0, 0.015), (2, 0.015), (4, 1.0)] {
-            for s in [-1.0, 1.0] {
-                let mut n = c;
-                n[k] += s * d;
-                candidates.push(n);
-            }
+    let args = args()?;
+    let generated;
+    let mission: &Mission = match args.mission.as_str() {
+        "embedded" => itokawa::mission(),
+        "seventy-days" => {
+            generated = generate::seventy_days().mission();
+            &generated
         }
+        other => return Err(format!("unknown mission {other}: embedded or seventy-days").into()),
+    };
+    let facility = Facility::raffaello();
+    let mut settings = MapSettings::default();
+    settings.solve.threads = args.threads;
+    if let Some(s) = args.length_scale {
+        settings.preprocess.length_scale = s;
     }
-    let mission = raffaello_mapper::mission::itokawa::mission();
-    let legs = raffaello_mapper::preprocess::legs(
+    let start = Instant::now();
+    let choice = lamp::search(
         mission,
-        &raffaello_mapper::preprocess::PreprocessSettings::default(),
+        &facility,
+        &settings,
+        &LampSearchSettings::default(),
     )?;
-    let settings = SolveSettings::default();
-    println!("lamp x, y, z [m], azimuth, elevation [deg] | pieces | infeasible pieces | infeasible samples");
-    for c in &candidates {
-        let mut f = base.clone();
-        f.lamp.position_m = [c[0], c[1], c[2]];
-        let (az, el) = (c[3].to_radians(), c[4].to_radians());
-        f.lamp.beam = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
-        if let Err(e) = f.validate() {
-            println!("{c:?} | invalid facility: {e}");
-            continue;
-        }
-        let out = solve(&f, &legs, &settings, None);
-        let bad: Vec<_> = out
-            .iter()
-            .filter(|o| !matches!(o.status, LegStatus::Converged | LegStatus::Stalled))
-            .collect();
-        let samples: usize = bad.iter().map(|o| o.leg.samples.len()).sum();
-        let labels: Vec<&str> = bad.iter().map(|o| o.label.as_str()).collect();
-        println!(
-            "{:.3}, {:.3}, {:.3}, {:.1}, {:.1} | {} | {} | {} {}",
-            c[0],
-            c[1],
-            c[2],
-            c[3],
-            c[4],
-            out.len(),
-            bad.len(),
-            samples,
-            labels.join(" ")
-        );
+    let elapsed = start.elapsed().as_secs_f64();
+    println!(
+        "{} mission samples, δ_L {}, {:.2} s: {:?}",
+        choice.chosen.mission_samples,
+        settings.preprocess.length_scale,
+        elapsed,
+        choice.evaluations
+    );
+    line("baseline", &choice.baseline);
+    line("chosen", &choice.chosen);
+    if args.toml {
+        print!("{}", choice.facility.to_toml());
     }
     Ok(())
 }

@@ -52,6 +52,7 @@ pub mod constraints;
 pub mod envelope;
 pub mod facility;
 pub mod geometry;
+pub mod lamp;
 pub mod leg;
 pub mod mapping;
 pub mod mission;

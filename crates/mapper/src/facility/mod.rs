@@ -252,6 +252,122 @@ impl Lamp {
     }
 }
 
+impl Lamp {
+    /// Beam azimuth, degrees: the angle of the beam's horizontal part from +x towards +y of
+    /// {G}, in (−180, 180]; 0 for a vertical beam.
+    pub fn azimuth_deg(&self) -> f64 {
+        let b = self.beam();
+        if b.x == 0.0 && b.y == 0.0 {
+            0.0
+        } else {
+            b.y.atan2(b.x).to_degrees()
+        }
+    }
+
+    /// Beam elevation above the horizontal, degrees (negative: shining down), in [−90, 90].
+    pub fn elevation_deg(&self) -> f64 {
+        self.beam().z.clamp(-1.0, 1.0).asin().to_degrees()
+    }
+
+    /// The same lamp (body and stand) with its aperture at `position_m` and the beam at
+    /// `azimuth_deg`, `elevation_deg` ([`beam_from_deg`]).
+    pub fn with_pose(&self, position_m: [f64; 3], azimuth_deg: f64, elevation_deg: f64) -> Lamp {
+        Lamp {
+            position_m,
+            beam: beam_from_deg(azimuth_deg, elevation_deg),
+            ..*self
+        }
+    }
+}
+
+/// The unit beam of an azimuth (from +x towards +y of {G}) and an elevation (above the
+/// horizontal), degrees: `[cos el cos az, cos el sin az, sin el]`, exact at multiples of 90°.
+pub fn beam_from_deg(azimuth_deg: f64, elevation_deg: f64) -> [f64; 3] {
+    let (sa, ca) = sin_cos_deg(azimuth_deg);
+    let (se, ce) = sin_cos_deg(elevation_deg);
+    [ce * ca, ce * sa, se]
+}
+
+/// Where the lamp may be placed: the search of [`crate::lamp::search`] picks a pose in it.
+///
+/// Each field is a closed range `[low, high]` (equal ends fix the value). The tripod stands
+/// vertically under the aperture, so `x_m` and `y_m` bound both the aperture and the stand's
+/// foot in {G}; `height_m` bounds the aperture's z; `azimuth_deg` and `elevation_deg` bound
+/// the beam as [`Lamp::azimuth_deg`] and [`Lamp::elevation_deg`] measure it (azimuth from +x
+/// towards +y, may run past ±180° as long as the range is ordered; elevation in [−90, 90],
+/// negative shining down).
+///
+/// [`Facility::validate`] refuses a region any pose of which would fail the lamp's layout
+/// checks: the body and stand inside the room, both clear of each robot's base column by
+/// `margins.distance_m`. The facility's current lamp pose need not be inside the region: the
+/// search reports it as the starting point and picks among the region's poses only.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LampRegion {
+    /// Aperture (and stand foot) x range in {G}, m.
+    pub x_m: [f64; 2],
+    /// Aperture (and stand foot) y range in {G}, m.
+    pub y_m: [f64; 2],
+    /// Aperture height (z in {G}) range, m.
+    pub height_m: [f64; 2],
+    /// Beam azimuth range, degrees.
+    pub azimuth_deg: [f64; 2],
+    /// Beam elevation range, degrees.
+    pub elevation_deg: [f64; 2],
+}
+
+impl LampRegion {
+    /// The ranges in the order of a pose vector `[x, y, z, azimuth, elevation]`.
+    pub fn ranges(&self) -> [[f64; 2]; 5] {
+        [
+            self.x_m,
+            self.y_m,
+            self.height_m,
+            self.azimuth_deg,
+            self.elevation_deg,
+        ]
+    }
+
+    /// The pose at unit coordinates `u` (each in [0, 1], clamped: 0 is the low end of the
+    /// range, 1 the high end), as `[x, y, z, azimuth_deg, elevation_deg]`.
+    pub fn at(&self, u: [f64; 5]) -> [f64; 5] {
+        let r = self.ranges();
+        std::array::from_fn(|k| {
+            let t = u[k].clamp(0.0, 1.0);
+            r[k][0] + t * (r[k][1] - r[k][0])
+        })
+    }
+
+    /// The unit coordinates of `pose` (`[x, y, z, azimuth_deg, elevation_deg]`), 0.5 for a
+    /// range of one value; not clamped.
+    pub fn unit(&self, pose: [f64; 5]) -> [f64; 5] {
+        let r = self.ranges();
+        std::array::from_fn(|k| {
+            let w = r[k][1] - r[k][0];
+            if w > 0.0 {
+                (pose[k] - r[k][0]) / w
+            } else {
+                0.5
+            }
+        })
+    }
+
+    /// Whether `lamp`'s pose is inside the region (within 1e-9 of its ranges; the azimuth
+    /// also when it differs by whole turns).
+    pub fn contains(&self, lamp: &Lamp) -> bool {
+        let p = lamp.position_m;
+        let inside = |v: f64, r: [f64; 2]| v >= r[0] - 1e-9 && v <= r[1] + 1e-9;
+        let az = lamp.azimuth_deg();
+        inside(p[0], self.x_m)
+            && inside(p[1], self.y_m)
+            && inside(p[2], self.height_m)
+            && inside(lamp.elevation_deg(), self.elevation_deg)
+            && [-720.0, -360.0, 0.0, 360.0, 720.0]
+                .iter()
+                .any(|turn| inside(az + turn, self.azimuth_deg))
+    }
+}
+
 /// Distances of the target centre along the beam for x₃ (sec. 2.3.3, "Bounds constraints"):
 /// `d(x₃) = x₃ · max_distance_m` (0 = at the lamp, 1 = the maximum distance).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -383,6 +499,10 @@ pub struct Facility {
     pub room: Room,
     /// The lamp.
     pub lamp: Lamp,
+    /// Where the lamp may be placed, if the facility says ([`LampRegion`]); a file may omit
+    /// the `[lamp_region]` table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lamp_region: Option<LampRegion>,
     /// Target distance range along the beam.
     pub target_range: TargetRange,
     /// Constraint margins.

@@ -4,7 +4,8 @@
 //! ([`note`]), so a value and its source change together.
 
 use super::{
-    robot_table, CameraModel, Facility, Lamp, Margins, Mockup, Robot, RobotMount, Room, TargetRange,
+    robot_table, CameraModel, Facility, Lamp, LampRegion, Margins, Mockup, Robot, RobotMount, Room,
+    TargetRange,
 };
 use crate::placement::XBounds;
 
@@ -42,6 +43,7 @@ fn notes(table: &str) -> [&'static [Note]; 2] {
     match table {
         "room" => [ROOM_NOTES, NONE],
         "lamp" => [LAMP_NOTES, NONE],
+        "lamp_region" => [LAMP_REGION_NOTES, NONE],
         "target_range" => [TARGET_RANGE_NOTES, NONE],
         "margins" => [MARGINS_NOTES, NONE],
         "camera" => [CAMERA_NOTES, NONE],
@@ -63,6 +65,7 @@ impl Facility {
             robots: [gp12_1(), gp12_2()],
             room: ROOM,
             lamp: lamp(),
+            lamp_region: Some(LAMP_REGION),
             target_range: TARGET_RANGE,
             margins: MARGINS,
             camera: CameraModel::basler_sca1300_8mm(),
@@ -194,6 +197,37 @@ fn lamp() -> Lamp {
         stand_radius_m: 0.25,
     }
 }
+
+const LAMP_REGION_NOTES: &[Note] = &[
+    Note::table(
+        "Assumption: where the tripod may stand for --lamp auto: the floor strip in front of\n\
+         the north wall between the robots (the stand touching the wall at y = -1.5 m, at\n\
+         least 0.8 m short of GP12_2's base), tripod heights 1.2-1.95 m (body clear of the\n\
+         ceiling), beams within 25 deg of south and 5-40 deg down, towards the robots'\n\
+         workspace. Every pose in it passes the lamp's layout checks.",
+    ),
+    Note::key(
+        "x_m",
+        "Ranges are [low, high]; x_m, y_m bound the aperture and the stand's foot.",
+    ),
+    Note::key("height_m", "Aperture height (z in {G})."),
+    Note::key(
+        "azimuth_deg",
+        "Beam azimuth from +x towards +y (90 = south), as the lamp's beam gives it.",
+    ),
+    Note::key(
+        "elevation_deg",
+        "Beam elevation above the horizontal (negative: shining down).",
+    ),
+];
+/// Where the lamp may go (assumption: see [`LAMP_REGION_NOTES`]).
+const LAMP_REGION: LampRegion = LampRegion {
+    x_m: [0.6, 2.4],
+    y_m: [-1.5, -1.0],
+    height_m: [1.2, 1.95],
+    azimuth_deg: [65.0, 115.0],
+    elevation_deg: [-40.0, -5.0],
+};
 
 const TARGET_RANGE_NOTES: &[Note] = &[Note::table(
     "Sec. 2.3.3: target centre at lamp + beam * x3 * max_distance_m.\n\
@@ -340,6 +374,7 @@ mod tests {
             ("robots[1]", GP12_2_NOTES),
             ("room", ROOM_NOTES),
             ("lamp", LAMP_NOTES),
+            ("lamp_region", LAMP_REGION_NOTES),
             ("target_range", TARGET_RANGE_NOTES),
             ("margins", MARGINS_NOTES),
             ("camera", CAMERA_NOTES),

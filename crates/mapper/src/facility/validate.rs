@@ -7,8 +7,8 @@ use gp12_kin::JOINT_NAMES;
 use nalgebra::{Point3, Vector3};
 
 use super::{
-    robot_table, CameraModel, Facility, FacilityError, Lamp, Margins, Mockup, Plane, Robot,
-    RobotMount, Room, TargetRange, MOUNT_TOLERANCE_M,
+    robot_table, CameraModel, Facility, FacilityError, Lamp, LampRegion, Margins, Mockup, Plane,
+    Robot, RobotMount, Room, TargetRange, MOUNT_TOLERANCE_M,
 };
 use crate::constraints::collision::segment_distance_squared;
 use crate::leg::Hemisphere;
@@ -34,7 +34,9 @@ impl Facility {
     /// radii, speeds and sizes, lamp inside the room, sensible bounds, mock-up faces with a
     /// principal axis on the support; then the static layout: base columns clear of each
     /// other and inside the room, the lamp's body and stand inside the room and clear of the
-    /// base columns (with the margins of the constraints that involve only these fixed parts).
+    /// base columns (with the margins of the constraints that involve only these fixed parts);
+    /// with a [`LampRegion`], its ranges finite and ordered and the same lamp checks true at
+    /// every pose of the region (keys `lamp_region.…`).
     ///
     /// # Errors
     ///
@@ -80,6 +82,13 @@ impl Facility {
         check_lamp_in_room(&self.lamp, &self.room)?;
         for column in &columns {
             check_lamp_clear_of_base(&self.lamp, &self.room, column, &self.margins)?;
+        }
+        if let Some(region) = &self.lamp_region {
+            region.check_values()?;
+            region.check_in_room(&self.lamp, &self.room)?;
+            for column in &columns {
+                region.check_clear_of_base(&self.lamp, &self.room, column, &self.margins)?;
+            }
         }
         Ok(())
     }
@@ -308,6 +317,227 @@ fn check_lamp_clear_of_base(
         }
     }
     Ok(())
+}
+
+/// The region's keys in the order of [`LampRegion::ranges`].
+const REGION_KEYS: [&str; 5] = [
+    "lamp_region.x_m",
+    "lamp_region.y_m",
+    "lamp_region.height_m",
+    "lamp_region.azimuth_deg",
+    "lamp_region.elevation_deg",
+];
+
+impl LampRegion {
+    /// Each range finite and ordered, the azimuth range at most a turn, the elevation range
+    /// within [−90°, 90°].
+    fn check_values(&self) -> Result<(), FacilityError> {
+        for (r, key) in self.ranges().into_iter().zip(REGION_KEYS) {
+            for (j, v) in r.iter().enumerate() {
+                finite(*v, &format!("{key}[{j}]"))?;
+            }
+            if r[0] > r[1] {
+                return Err(FacilityError::invalid(
+                    key,
+                    format!("the range must be [low, high], got {r:?}"),
+                ));
+            }
+        }
+        let az = self.azimuth_deg;
+        if az[1] - az[0] > 360.0 {
+            return Err(FacilityError::invalid(
+                REGION_KEYS[3],
+                format!("an azimuth range spans at most 360°, got {az:?}"),
+            ));
+        }
+        let el = self.elevation_deg;
+        if el[0] < -90.0 || el[1] > 90.0 {
+            return Err(FacilityError::invalid(
+                REGION_KEYS[4],
+                format!("elevations are within [-90, 90]°, got {el:?}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The range of each beam component over the region's angles, `[[min, max]; 3]`. Each
+    /// component is a product of a function of the azimuth and one of the elevation, whose
+    /// extremes lie at the ends of the ranges or at multiples of 90° inside them, so the
+    /// extremes over those angles are exact.
+    fn beam_ranges(&self) -> [[f64; 2]; 3] {
+        let critical = |r: [f64; 2]| -> Vec<f64> {
+            let mut v = vec![r[0], r[1]];
+            let mut k = (r[0] / 90.0).ceil();
+            while k * 90.0 < r[1] {
+                v.push(k * 90.0);
+                k += 1.0;
+            }
+            v
+        };
+        let mut out = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+        for az in critical(self.azimuth_deg) {
+            for el in critical(self.elevation_deg) {
+                let b = super::beam_from_deg(az, el);
+                for k in 0..3 {
+                    out[k][0] = out[k][0].min(b[k]);
+                    out[k][1] = out[k][1].max(b[k]);
+                }
+            }
+        }
+        out
+    }
+
+    /// The aperture box `[[min, max]; 3]` in {G}.
+    fn aperture_box(&self) -> [[f64; 2]; 3] {
+        [self.x_m, self.y_m, self.height_m]
+    }
+
+    /// The lamp body and stand inside the room at every pose of the region. The body's
+    /// nearest point to a plane of normal n lies `h(s) = min(0, −L s) − r √(1 − s²)` beyond
+    /// the aperture's distance, s = n · beam: h falls to its minimum at s = L / √(L² + r²)
+    /// and rises after, so over the region's range of s it is least at the clamp of that
+    /// point; the aperture's distance is least at a corner of the box.
+    fn check_in_room(&self, lamp: &Lamp, room: &Room) -> Result<(), FacilityError> {
+        let walls = room.walls();
+        let [floor, ceiling] = room.floor_ceiling();
+        let planes: [(Plane, &str, bool); 6] = [
+            (walls[0], WALLS[0], true),
+            (walls[1], WALLS[1], true),
+            (walls[2], WALLS[2], true),
+            (walls[3], WALLS[3], true),
+            (floor, "floor (room.floor_z)", false),
+            (ceiling, "ceiling (room.ceiling_z)", false),
+        ];
+        let beam = self.beam_ranges();
+        let boxed = self.aperture_box();
+        let (l, r) = (lamp.body_length_m, lamp.body_radius_m);
+        for (plane, name, wall) in planes {
+            let n = plane.normal.into_inner();
+            // n is a coordinate axis: its component k and sign.
+            let k = n.iamax();
+            let sign = n[k];
+            let aperture = box_corners(&boxed)
+                .iter()
+                .map(|p| plane.distance(p))
+                .fold(f64::INFINITY, f64::min);
+            let [lo, hi] = if sign > 0.0 {
+                beam[k]
+            } else {
+                [-beam[k][1], -beam[k][0]]
+            };
+            let s = (l / l.hypot(r)).clamp(lo, hi);
+            let body = aperture + (-l * s).min(0.0) - r * (1.0 - s * s).max(0.0).sqrt();
+            if body < -TOUCH {
+                return Err(FacilityError::invalid(
+                    region_key_of(k),
+                    format!(
+                        "the region lets the lamp body (lamp.body_radius_m {r} m, \
+                         lamp.body_length_m {l} m) go {:.1} mm through the {name}",
+                        -body * 1e3
+                    ),
+                ));
+            }
+            let stand = aperture - lamp.stand_radius_m;
+            if wall && stand < -TOUCH {
+                return Err(FacilityError::invalid(
+                    region_key_of(k),
+                    format!(
+                        "the region lets the lamp stand (lamp.stand_radius_m {} m) go {:.1} mm \
+                         through the {name}",
+                        lamp.stand_radius_m,
+                        -stand * 1e3
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The lamp body and stand clear of `column` by `margins.distance_m` at every pose of the
+    /// region: the body's axis lies in the box spanned by the aperture box and the back ends
+    /// the beam ranges allow, the stand's axis in the aperture box stretched down to the
+    /// floor; a box clear of the column with the part's radius and the margin clears every
+    /// pose (a sufficient test).
+    fn check_clear_of_base(
+        &self,
+        lamp: &Lamp,
+        room: &Room,
+        column: &BaseColumn,
+        margins: &Margins,
+    ) -> Result<(), FacilityError> {
+        let beam = self.beam_ranges();
+        let aperture = self.aperture_box();
+        let l = lamp.body_length_m;
+        let body: [[f64; 2]; 3] = std::array::from_fn(|k| {
+            [
+                aperture[k][0] + (-l * beam[k][1]).min(0.0),
+                aperture[k][1] + (-l * beam[k][0]).max(0.0),
+            ]
+        });
+        let mut stand = aperture;
+        stand[2][0] = room.floor_z.min(stand[2][0]);
+        let parts = [
+            (body, lamp.body_radius_m, "body (lamp.body_radius_m)"),
+            (stand, lamp.stand_radius_m, "stand (lamp.stand_radius_m)"),
+        ];
+        let (name, table, rc) = (column.name(), robot_table(column.robot), column.radius);
+        // The key of the horizontal axis along which the column is farther from the box.
+        let off = |k: usize| (column.base[k] - 0.5 * (aperture[k][0] + aperture[k][1])).abs();
+        let key = if off(0) >= off(1) {
+            REGION_KEYS[0]
+        } else {
+            REGION_KEYS[1]
+        };
+        for (b, rl, part) in parts {
+            let d = segment_box_distance(&column.base, &column.j1, &b) - rl - rc;
+            if d < margins.distance_m {
+                return Err(FacilityError::invalid(
+                    key,
+                    format!(
+                        "the region lets the lamp {part} come within {d:.3} m of {name}'s base \
+                         column ({table}.base_xyz_m, radius {rc} m), less than \
+                         margins.distance_m {} m: move lamp_region.x_m / lamp_region.y_m away \
+                         from the base",
+                        margins.distance_m
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The region key of {G} axis `k`: `lamp_region.x_m`, `lamp_region.y_m` or
+/// `lamp_region.height_m`.
+fn region_key_of(k: usize) -> &'static str {
+    REGION_KEYS[k.min(2)]
+}
+
+/// The eight corners of an axis-aligned box.
+fn box_corners(b: &[[f64; 2]; 3]) -> [Point3<f64>; 8] {
+    std::array::from_fn(|i| Point3::new(b[0][i & 1], b[1][(i >> 1) & 1], b[2][(i >> 2) & 1]))
+}
+
+/// Distance between the segment `a`–`b` and an axis-aligned box (0 when they meet). The
+/// distance of a point moving along the segment to a convex set is convex in its parameter:
+/// a ternary search finds its minimum.
+fn segment_box_distance(a: &Point3<f64>, b: &Point3<f64>, boxed: &[[f64; 2]; 3]) -> f64 {
+    let dist = |t: f64| {
+        let p = a + (b - a) * t;
+        let d: Vector3<f64> = Vector3::from_fn(|k, _| p[k] - p[k].clamp(boxed[k][0], boxed[k][1]));
+        d.norm()
+    };
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for _ in 0..100 {
+        let m1 = lo + (hi - lo) / 3.0;
+        let m2 = hi - (hi - lo) / 3.0;
+        if dist(m1) <= dist(m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    dist(0.5 * (lo + hi)).min(dist(0.0)).min(dist(1.0))
 }
 
 impl RobotMount {
