@@ -457,8 +457,8 @@ fn halton(n: usize) -> [f64; 5] {
 /// # Performance
 ///
 /// About `coarse` cheap envelopes of `coarse_samples` leg samples, `envelopes` full
-/// envelopes and `maps` runs of [`run::map`] ([`LampEvaluations`]); see
-/// `cargo bench -p raffaello-mapper --bench lamp`.
+/// envelopes and `maps` runs of [`run::map`] ([`LampEvaluations`]); time it with
+/// `cargo run --release -p raffaello-mapper --example lamp_search -- seventy-days`.
 pub fn search(
     mission: &Mission,
     facility: &Facility,
