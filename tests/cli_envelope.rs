@@ -385,3 +385,91 @@ fn bad_envelope_and_scale_flags_exit_2_naming_the_flag() {
     }
     assert!(!dir.path().join("raffaello-plan.mcap").exists());
 }
+
+#[test]
+fn lamp_auto_prints_uses_records_and_writes_the_chosen_lamp() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = short_mission(dir.path(), SHORT);
+    let csv = csv.to_str().unwrap();
+    let r = run_in(
+        dir.path(),
+        &[
+            "map",
+            "--threads",
+            "2",
+            "--json",
+            "--csv",
+            csv,
+            "--lamp",
+            "auto",
+            "--write-facility",
+            "lamp.toml",
+            "--out",
+            "p.mcap",
+        ],
+        "",
+    );
+    assert!(r.code <= 1, "{}", r.stderr);
+    let v = json(&r.stdout);
+    let lamp = &v["lamp"];
+    let (chosen, baseline) = (&lamp["chosen"], &lamp["baseline"]);
+    assert_eq!(lamp["facility_file"], "lamp.toml");
+    // The facility's lamp is inside the embedded region, so a candidate: never beaten.
+    assert_eq!(lamp["baseline_in_region"], true);
+    assert!(
+        uint(chosen, "hostable") >= uint(baseline, "hostable"),
+        "{lamp}"
+    );
+    assert_eq!(v["coverage"]["hostable"], chosen["hostable"]);
+    let pos: Vec<f64> = chosen["pose"]["position_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    // The plan records the pose, and its facility has that lamp; so has the file written.
+    let p = plan::read(&std::fs::read(dir.path().join("p.mcap")).unwrap()).unwrap();
+    let rec = p.record.lamp.expect("the plan records the lamp");
+    assert_eq!(rec.position_m.to_vec(), pos);
+    assert_eq!(rec.hostable, uint(chosen, "hostable"));
+    assert_eq!(rec.baseline_hostable, uint(baseline, "hostable"));
+    let in_plan = Facility::from_toml_str(&p.facility_toml, "plan").unwrap();
+    assert_eq!(in_plan.lamp.position_m.to_vec(), pos);
+    let text = std::fs::read_to_string(dir.path().join("lamp.toml")).unwrap();
+    let written = Facility::from_toml_str(&text, "lamp.toml").unwrap();
+    assert_eq!(written.lamp, in_plan.lamp);
+    // The facility file written hosts what the search said, without searching again.
+    let e = envelope_json(dir.path(), &["--csv", csv, "--facility", "lamp.toml"]);
+    assert_eq!(e["hostable"], chosen["hostable"]);
+    assert!(e["lamp"].is_null());
+    // Never over an input; only with --lamp auto.
+    for (args, flag) in [
+        (
+            vec![
+                "envelope",
+                "--csv",
+                csv,
+                "--facility",
+                "lamp.toml",
+                "--lamp",
+                "auto",
+                "--write-facility",
+                "lamp.toml",
+            ],
+            "refusing to overwrite an input",
+        ),
+        (
+            vec!["envelope", "--csv", csv, "--write-facility", "x.toml"],
+            "--lamp auto",
+        ),
+    ] {
+        let r = run_in(dir.path(), &args, "");
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains(flag), "{}", r.stderr);
+    }
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("lamp.toml")).unwrap(),
+        text
+    );
+    assert!(!dir.path().join("x.toml").exists());
+}

@@ -195,6 +195,16 @@ fn parse_number(s: &str) -> Result<f64, String> {
         .map_err(|_| format!("`{s}` is not a number"))
 }
 
+/// `--lamp`: where the lamp stands.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub(crate) enum LampMode {
+    /// The facility file's lamp.
+    #[default]
+    Facility,
+    /// Searched in the facility's `[lamp_region]` (`raffaello_mapper::lamp::search`).
+    Auto,
+}
+
 /// `--length-scale`: a scale, or the search for one.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum LengthScaleArg {
@@ -327,6 +337,17 @@ pub(crate) struct InputArgs {
     #[arg(long, value_name = "SECONDS", value_parser = parse_leg_duration,
           allow_hyphen_values = true)]
     pub(crate) leg_duration: Option<f64>,
+    /// The lamp pose: `facility` (the facility file's, the default) or `auto`: the pose of the
+    /// facility's [lamp_region] that hosts the most of the mission (then maps the most, then
+    /// costs least), searched at the run's length scale (with --length-scale auto, at the
+    /// facility's scale, before the scale is chosen with the lamp found). The pose is printed,
+    /// used for the run and recorded in the plan.
+    #[arg(long, value_name = "MODE", value_enum)]
+    pub(crate) lamp: Option<LampMode>,
+    /// With --lamp auto: write the facility file (TOML) with the chosen lamp to FILE
+    /// (atomically; never over an input file).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) write_facility: Option<PathBuf>,
     /// Worker threads for the envelope and the leg optimisation (default: all cores; more
     /// than the cores are clamped to the cores, with a warning). The result is the same for
     /// any value.

@@ -2,7 +2,7 @@
 //! facility, the pre-processing and solver settings, and the record of the inputs. Nothing
 //! after this module looks at raw strings or paths of inputs.
 
-use crate::cli::{InputArgs, LengthScaleArg, MapArgs};
+use crate::cli::{InputArgs, LampMode, LengthScaleArg, MapArgs};
 use crate::files::{self, Inputs};
 use anyhow::bail;
 use raffaello_mapper::facility::Facility;
@@ -13,7 +13,7 @@ use raffaello_mapper::preprocess::PreprocessSettings;
 use raffaello_mapper::preprocess::TimeScale;
 use raffaello_mapper::run::MapSettings;
 use raffaello_mapper::scale::{Candidates, DEFAULT_MIN_COVERAGE};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Everything `map` needs, loaded and validated.
 #[derive(Debug)]
@@ -28,6 +28,10 @@ pub(crate) struct MapConfig {
     pub(crate) settings: MapSettings,
     /// `--length-scale auto`, if given.
     pub(crate) auto_scale: Option<AutoScale>,
+    /// `--lamp auto`.
+    pub(crate) auto_lamp: bool,
+    /// `--write-facility FILE` (with `--lamp auto`; checked not to be an input).
+    pub(crate) write_facility: Option<PathBuf>,
     /// Input files and their hashes, for the plan's metadata.
     pub(crate) inputs: Vec<InputRecord>,
     /// The input files read, which no output may replace.
@@ -169,6 +173,13 @@ impl MapConfig {
         if auto_scale.is_none() && args.min_coverage.is_some() {
             bail!("--min-coverage applies to --length-scale auto only");
         }
+        let auto_lamp = args.lamp == Some(LampMode::Auto);
+        if let Some(out) = &args.write_facility {
+            if !auto_lamp {
+                bail!("--write-facility writes the lamp --lamp auto chooses: give --lamp auto");
+            }
+            files.check_output(out, "--write-facility")?;
+        }
         let time_scale = match (args.time_scale, args.leg_duration) {
             (Some(s), _) => TimeScale::Factor(s.0),
             (None, Some(d)) => TimeScale::LegDuration(d),
@@ -197,6 +208,8 @@ impl MapConfig {
             facility,
             settings,
             auto_scale,
+            auto_lamp,
+            write_facility: args.write_facility.clone(),
             inputs,
             files,
         })

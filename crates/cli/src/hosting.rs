@@ -2,33 +2,76 @@
 //! (`--length-scale auto` searches with [`raffaello_mapper::scale::choose`]), the envelope
 //! computed once at it, and the words for a mission no sample of which is hostable.
 
-use crate::config::MapConfig;
+use crate::config::{AutoScale, MapConfig};
 use raffaello_mapper::envelope::{Binding, Envelope};
+use raffaello_mapper::lamp::{self, LampChoice, LampSearchSettings};
+use raffaello_mapper::plan::LampRecord;
 use raffaello_mapper::run::{self, EnvelopeRun};
 use raffaello_mapper::scale::{self, ScaleChoice, ScaleError, ScaleRow};
 
-/// The envelope of a run, and the search that chose its scale.
+/// The envelope of a run, and the searches that chose its lamp and its scale.
 #[derive(Debug)]
 pub(crate) struct Hosted {
     /// The envelope at the run's length scale.
     pub(crate) run: EnvelopeRun,
     /// `--length-scale auto`: what the search tried and chose.
     pub(crate) search: Option<ScaleChoice>,
+    /// `--lamp auto`: the pose chosen and how it and the facility's lamp score.
+    pub(crate) lamp: Option<LampChoice>,
 }
 
-/// The envelope of the configured run. With `--length-scale auto` the search runs first and
-/// its scale is set in `config.settings` (the plan then records it); the envelope is the
-/// search's own at that scale. `Ok(Err(message))` when no candidate reaches
-/// `--min-coverage` (exit 1).
+/// The envelope of the configured run. With `--lamp auto` the lamp search runs first (at the
+/// run's length scale, or the facility's with `--length-scale auto`) and its lamp replaces
+/// the facility's in `config.facility` (and is written with `--write-facility`); with
+/// `--length-scale auto` the scale search runs next, in that facility, and its scale is set
+/// in `config.settings` (the plan then records both); the envelope is the scale search's own
+/// at its scale. `Ok(Err(message))` when no candidate scale reaches `--min-coverage` (exit 1).
 ///
 /// # Errors
 ///
-/// A run that cannot start (the library's [`run::RunError`]).
+/// A run that cannot start (the library's [`run::RunError`]), a lamp search that cannot
+/// (no `[lamp_region]`, a facility invalid at a pose), a facility file that cannot be written.
 pub(crate) fn resolve(config: &mut MapConfig) -> anyhow::Result<Result<Hosted, String>> {
-    let Some(auto) = config.auto_scale.clone() else {
-        let run = run::envelope(&config.mission, &config.facility, &config.settings)?;
-        return Ok(Ok(Hosted { run, search: None }));
+    let lamp = if config.auto_lamp {
+        Some(choose_lamp(config)?)
+    } else {
+        None
     };
+    let (run, search) = match config.auto_scale.clone() {
+        None => (
+            run::envelope(&config.mission, &config.facility, &config.settings)?,
+            None,
+        ),
+        Some(auto) => match choose_scale(config, &auto)? {
+            Ok((choice, run)) => (run, Some(choice)),
+            Err(message) => return Ok(Err(message)),
+        },
+    };
+    Ok(Ok(Hosted { run, search, lamp }))
+}
+
+/// `--lamp auto`: the search, its facility in `config`, the facility file written if asked.
+pub(crate) fn choose_lamp(config: &mut MapConfig) -> anyhow::Result<LampChoice> {
+    let choice = lamp::search(
+        &config.mission,
+        &config.facility,
+        &config.settings,
+        &LampSearchSettings::default(),
+    )?;
+    tracing::debug!("--lamp auto: {:?}", choice.evaluations);
+    config.facility = choice.facility.clone();
+    if let Some(out) = &config.write_facility {
+        crate::files::write(out, config.facility.to_toml().as_bytes(), &config.files)?;
+    }
+    Ok(choice)
+}
+
+/// `--length-scale auto`: the scale search in the configured facility; its scale set in
+/// `config.settings`.
+fn choose_scale(
+    config: &mut MapConfig,
+    auto: &AutoScale,
+) -> anyhow::Result<Result<(ScaleChoice, EnvelopeRun), String>> {
     match scale::choose(
         &config.mission,
         &config.facility,
@@ -43,10 +86,7 @@ pub(crate) fn resolve(config: &mut MapConfig) -> anyhow::Result<Result<Hosted, S
                 choice.length_scale,
                 choice.scanned.len()
             );
-            Ok(Ok(Hosted {
-                run,
-                search: Some(choice),
-            }))
+            Ok(Ok((choice, run)))
         }
         Err(ScaleError::NotReached {
             min_coverage,
@@ -59,6 +99,69 @@ pub(crate) fn resolve(config: &mut MapConfig) -> anyhow::Result<Result<Hosted, S
             matches!(auto.candidates, scale::Candidates::List(_)),
         ))),
         Err(e) => Err(e.into()),
+    }
+}
+
+/// The plan's record of the lamp `--lamp auto` chose.
+pub(crate) fn lamp_record(c: &LampChoice) -> LampRecord {
+    let p = &c.chosen.pose;
+    LampRecord {
+        chosen_by: "--lamp auto".into(),
+        position_m: p.position_m,
+        azimuth_deg: p.azimuth_deg,
+        elevation_deg: p.elevation_deg,
+        mission_samples: c.chosen.mission_samples,
+        hostable: c.chosen.hostable,
+        baseline_hostable: c.baseline.hostable,
+    }
+}
+
+/// The line that names the lamp `--lamp auto` chose (and the facility file written).
+pub(crate) fn lamp_line(c: &LampChoice, written: Option<&std::path::Path>) -> String {
+    let p = &c.chosen.pose;
+    let (s, b) = (&c.chosen, &c.baseline);
+    format!(
+        "lamp: position ({:.3}, {:.3}, {:.3}) m, azimuth {:.2} deg, elevation {:.2} deg, chosen \
+         by --lamp auto: hostable {} of {} mission samples ({:.1} %; mapped {}), the facility's \
+         lamp{} {} ({:.1} %; mapped {}){}",
+        p.position_m[0],
+        p.position_m[1],
+        p.position_m[2],
+        p.azimuth_deg,
+        p.elevation_deg,
+        s.hostable,
+        s.mission_samples,
+        100.0 * s.hostable_share(),
+        s.mapped,
+        if c.baseline_in_region {
+            ""
+        } else {
+            " (outside the lamp region)"
+        },
+        b.hostable,
+        100.0 * b.hostable_share(),
+        b.mapped,
+        written.map_or(String::new(), |f| format!(
+            "; facility with this lamp written to {}",
+            f.display()
+        )),
+    )
+}
+
+/// The `lamp` of the JSON outputs (`null` without `--lamp auto`).
+pub(crate) fn lamp_json(
+    c: Option<&LampChoice>,
+    written: Option<&std::path::Path>,
+) -> serde_json::Value {
+    match c {
+        None => serde_json::Value::Null,
+        Some(c) => serde_json::json!({
+            "chosen": c.chosen,
+            "baseline": c.baseline,
+            "baseline_in_region": c.baseline_in_region,
+            "evaluations": c.evaluations,
+            "facility_file": written.map(|p| p.display().to_string()),
+        }),
     }
 }
 

@@ -514,6 +514,8 @@ fn plan_input(
             },
             leg_gap_s: settings.leg_gap_s,
             skipped,
+            // A caller that chose the lamp with `lamp::search` records it here.
+            lamp: None,
         },
         facility_toml: facility.to_toml(),
         scene: [Hemisphere::North, Hemisphere::South].map(|h| Scene::from_facility(facility, h)),

@@ -103,6 +103,15 @@ fn input() -> PlanInput {
             envelope: Default::default(),
             leg_gap_s: 5.0,
             skipped: vec![],
+            lamp: Some(plan::LampRecord {
+                chosen_by: "--lamp auto".into(),
+                position_m: [-1.5, 0.25, 1.2],
+                azimuth_deg: 12.5,
+                elevation_deg: -3.0,
+                mission_samples: 200,
+                hostable: 180,
+                baseline_hostable: 150,
+            }),
         },
         facility_toml: f.to_toml(),
         scene: [

@@ -20,13 +20,25 @@ pub(crate) fn run(args: &EnvelopeArgs) -> anyhow::Result<Outcome> {
     let mut config = MapConfig::from_input(&args.input)?;
     phases.done("read");
     if let Some(list) = &args.scan_scale {
+        let lamp = if config.auto_lamp {
+            Some(hosting::choose_lamp(&mut config)?)
+        } else {
+            None
+        };
+        if let (Some(c), false) = (&lamp, args.json || args.quiet) {
+            crate::outln!(
+                "{}",
+                hosting::lamp_line(c, config.write_facility.as_deref())
+            )?;
+        }
         let scales = match list {
             Some(l) => l.0.clone(),
             None => scale::lab_scales(&config.facility),
         };
         let rows = scale::scan(&config.mission, &config.facility, &config.settings, &scales)?;
         phases.done("scan");
-        return print_scan(args, &config, &rows);
+        let lamp = hosting::lamp_json(lamp.as_ref(), config.write_facility.as_deref());
+        return print_scan(args, &config, &rows, lamp);
     }
     let hosted = match hosting::resolve(&mut config)? {
         Ok(h) => h,
@@ -35,15 +47,20 @@ pub(crate) fn run(args: &EnvelopeArgs) -> anyhow::Result<Outcome> {
     phases.done("envelope");
     let envelope = &hosted.run.envelope;
     let length_scale = config.settings.preprocess.length_scale;
+    let written = config.write_facility.as_deref();
     if args.json {
-        let v = summary_json(
+        let mut v = summary_json(
             &config.mission,
             envelope,
             length_scale,
             hosted.search.as_ref(),
         );
+        v["lamp"] = hosting::lamp_json(hosted.lamp.as_ref(), written);
         crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else if !args.quiet {
+        if let Some(c) = &hosted.lamp {
+            crate::outln!("{}", hosting::lamp_line(c, written))?;
+        }
         print_summary(
             &config.mission,
             envelope,
@@ -203,6 +220,7 @@ fn print_scan(
     args: &EnvelopeArgs,
     config: &MapConfig,
     rows: &[ScaleRow],
+    lamp: serde_json::Value,
 ) -> anyhow::Result<Outcome> {
     let own = config.facility.mockup.delta_l;
     let samples = config.mission.samples.len();
@@ -212,6 +230,7 @@ fn print_scan(
             "mission_samples": samples,
             "facility_length_scale": own,
             "scales": rows,
+            "lamp": lamp,
         });
         crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else if !args.quiet {

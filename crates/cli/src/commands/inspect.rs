@@ -43,6 +43,21 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
     }
     crate::outln!("  length scale {}", r.preprocess.length_scale)?;
     crate::outln!("  time scale   {:?}", r.preprocess.time_scale)?;
+    if let Some(l) = &r.lamp {
+        crate::outln!(
+            "  lamp         ({:.3}, {:.3}, {:.3}) m, azimuth {:.2} deg, elevation {:.2} deg, chosen \
+             by {}: {} of {} mission samples hostable ({} with the facility file's lamp)",
+            l.position_m[0],
+            l.position_m[1],
+            l.position_m[2],
+            l.azimuth_deg,
+            l.elevation_deg,
+            l.chosen_by,
+            l.hostable,
+            l.mission_samples,
+            l.baseline_hostable
+        )?;
+    }
     crate::outln!("  leg gap      {} s", r.leg_gap_s)?;
     crate::outln!(
         "  certified    at {} Hz between samples",

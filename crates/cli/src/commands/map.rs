@@ -178,6 +178,8 @@ struct Summary<'a> {
     length_scale: f64,
     /// What `--length-scale auto` tried and chose.
     search: Option<raffaello_mapper::scale::ScaleChoice>,
+    /// What `--lamp auto` chose (`null` without it), as `--json` prints it.
+    lamp: serde_json::Value,
 }
 
 impl Summary<'_> {
@@ -222,6 +224,7 @@ impl Summary<'_> {
                 },
                 "length_scale": self.length_scale,
                 "length_scale_search": hosting::search_json(self.search.as_ref()),
+                "lamp": self.lamp,
                 "plan": self.written.as_ref().map(|p| p.display().to_string()),
                 "bytes": self.bytes,
                 "ok": self.ok,
@@ -307,12 +310,19 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             length_scale,
         )));
     }
-    if let (Some(c), false) = (&hosted.search, args.json || args.quiet) {
-        crate::outln!("{}", hosting::chosen_line(c))?;
+    let facility_file = config.write_facility.clone();
+    if !(args.json || args.quiet) {
+        if let Some(c) = &hosted.lamp {
+            crate::outln!("{}", hosting::lamp_line(c, facility_file.as_deref()))?;
+        }
+        if let Some(c) = &hosted.search {
+            crate::outln!("{}", hosting::chosen_line(c))?;
+        }
     }
-    let Hosted { run, search } = hosted;
+    let Hosted { run, search, lamp } = hosted;
     let show = !args.quiet && std::io::stderr().is_terminal();
-    let run = solve_with_progress(&config, run, show)?;
+    let mut run = solve_with_progress(&config, run, show)?;
+    run.plan.record.lamp = lamp.as_ref().map(hosting::lamp_record);
     tracing::info!("solved in {:.2} s", phases.elapsed_s());
     phases.done("solve");
     let (bytes, encoded) = plan::encode(&run.plan)?;
@@ -375,6 +385,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         written,
         length_scale,
         search,
+        lamp: hosting::lamp_json(lamp.as_ref(), facility_file.as_deref()),
     };
     summary.print(phases.elapsed_s())?;
     Ok(if summary.ok {

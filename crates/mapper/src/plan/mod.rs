@@ -47,7 +47,7 @@ pub use crate::constraints::to_ns;
 pub use cdr::{CdrError, CdrReader, CdrWriter};
 pub use decode::{read, read_file, Plan, ReadLeg, ReadSample};
 pub use encode::{encode, EncodeSummary};
-pub use record::{MissionRecord, RunRecord, SkippedPiece, RUN_RECORD_FORMAT};
+pub use record::{LampRecord, MissionRecord, RunRecord, SkippedPiece, RUN_RECORD_FORMAT};
 pub use ros2::{
     joint_state_schema, joint_trajectory_schema, Header, JointState, JointTrajectory,
     JointTrajectoryPoint, Stamp, JOINT_STATE, JOINT_TRAJECTORY,

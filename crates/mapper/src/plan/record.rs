@@ -40,6 +40,32 @@ pub struct RunRecord {
     pub leg_gap_s: f64,
     /// Pieces of the mission left out of the plan, in mission order.
     pub skipped: Vec<SkippedPiece>,
+    /// The lamp pose, when a search chose it ([`crate::lamp::search`]; the facility record
+    /// of the plan holds the lamp as used either way). Absent in plans of a run that kept the
+    /// facility's lamp, and in plans written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lamp: Option<LampRecord>,
+}
+
+/// The lamp pose a search chose, and how much of the mission it hosts against the facility's
+/// own lamp.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LampRecord {
+    /// How it was chosen (`"--lamp auto"`: [`crate::lamp::search`]).
+    pub chosen_by: String,
+    /// Aperture centre in {G}, m.
+    pub position_m: [f64; 3],
+    /// Beam azimuth, degrees.
+    pub azimuth_deg: f64,
+    /// Beam elevation, degrees.
+    pub elevation_deg: f64,
+    /// Samples of the mission.
+    pub mission_samples: usize,
+    /// Mission samples hostable with this lamp.
+    pub hostable: usize,
+    /// Mission samples hostable with the facility file's lamp.
+    pub baseline_hostable: usize,
 }
 
 /// The mission of a run.
