@@ -52,6 +52,7 @@ pub mod constraints;
 pub mod envelope;
 pub mod facility;
 pub mod geometry;
+pub mod lamp;
 pub mod leg;
 pub mod mapping;
 pub mod mission;
@@ -60,6 +61,7 @@ pub mod placement;
 pub mod plan;
 pub mod preprocess;
 pub mod run;
+pub mod scale;
 #[doc(hidden)]
 pub mod testing;
 pub mod validation;
