@@ -158,8 +158,10 @@ fn a_region_with_an_invalid_pose_is_refused() {
             y_m: [-1.5, -0.5],
             ..r
         },
+        // Through the ceiling at the steepest beams only (the body's back end rises).
         LampRegion {
-            azimuth_deg: [-90.0, 115.0],
+            height_m: [1.2, 2.05],
+            elevation_deg: [-60.0, -5.0],
             ..r
         },
     ];

@@ -481,9 +481,14 @@ impl LampRegion {
             (stand, lamp.stand_radius_m, "stand (lamp.stand_radius_m)"),
         ];
         let (name, table, rc) = (column.name(), robot_table(column.robot), column.radius);
-        // The key of the horizontal axis along which the column is farther from the box.
-        let off = |k: usize| (column.base[k] - 0.5 * (aperture[k][0] + aperture[k][1])).abs();
-        let key = if off(0) >= off(1) {
+        // The key of the horizontal axis that separates the column from the box best (its
+        // largest gap to the range; x when the column stands inside both): the range to pull
+        // back.
+        let gap = |k: usize| {
+            let c = column.base[k];
+            (aperture[k][0] - c).max(c - aperture[k][1]).max(0.0)
+        };
+        let key = if gap(0) >= gap(1) {
             REGION_KEYS[0]
         } else {
             REGION_KEYS[1]
