@@ -5,7 +5,9 @@
 //! ```text
 //! Mission + Facility + MapSettings
 //!   → preprocess::legs          legs in the Sun-fixed frame, scaled (thesis sec. 2.3.2)
-//!   → optimise::legs::solve     per leg: SQP, slicer, continuous-time certification (2.3.3)
+//!   → envelope::envelope        what the room can host, per sample
+//!   → optimise::legs::solve_hosted  per leg: envelope cut, SQP, slicer, continuous-time
+//!                               certification (2.3.3)
 //!   → validation                pieces in the plan against the mission (2.3.4)
 //!   → MapRun { plan: PlanInput, pieces, .. }   → plan::encode → verify::verify_plan
 //! ```
@@ -241,7 +243,8 @@ pub fn map(
     );
     log_legs(mission, &settings.preprocess, &legs);
     let envelope = envelope_of(mission, &facility, &legs, settings)?;
-    let outcomes = legs::solve(&facility, &legs, &settings.solve, progress);
+    // The envelope cuts the legs and seeds their pieces; unhostable samples are not solved.
+    let outcomes = legs::solve_hosted(&facility, &legs, &envelope, &settings.solve, progress);
     let pieces: Vec<Piece> = outcomes
         .into_iter()
         .map(|outcome| {
@@ -436,6 +439,9 @@ pub fn left_out_reason(o: &LegOutcome) -> Option<String> {
             None => "not certified between samples".into(),
         },
         LegStatus::TooShort => "a single sample beside a cut".into(),
+        LegStatus::NotHostable(b) => {
+            format!("not hostable: no placement hosts these samples ({b} binds)")
+        }
         LegStatus::Failed(m) => format!("failed: {m}"),
         LegStatus::Converged | LegStatus::Stalled => "infeasible on its samples".into(),
     })

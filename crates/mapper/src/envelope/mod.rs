@@ -58,7 +58,7 @@ use crate::placement::X;
 
 mod pieces;
 
-pub use pieces::HostedPiece;
+pub use pieces::{HostedPiece, Stretch};
 
 /// Settings of [`envelope`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -432,7 +432,12 @@ impl Envelope {
     /// How many mission samples each family makes unhostable, most first (ties in
     /// [`Binding::ALL`] order).
     pub fn bindings(&self) -> Vec<(Binding, usize)> {
-        count_bindings(self.mission.iter().filter(|m| !m.hostable))
+        count_bindings(
+            self.mission
+                .iter()
+                .filter(|m| !m.hostable)
+                .map(|m| m.binding),
+        )
     }
 
     /// The mission as runs of hostable and unhostable samples.
@@ -452,7 +457,7 @@ impl Envelope {
                     binding: if hostable {
                         Vec::new()
                     } else {
-                        count_bindings(run.iter())
+                        count_bindings(run.iter().map(|m| m.binding))
                     },
                 });
                 start = k;
@@ -462,10 +467,11 @@ impl Envelope {
     }
 }
 
-fn count_bindings<'a>(samples: impl Iterator<Item = &'a MissionHosting>) -> Vec<(Binding, usize)> {
+/// How many times each binding occurs, most first (ties in [`Binding::ALL`] order).
+pub(super) fn count_bindings(bindings: impl Iterator<Item = Binding>) -> Vec<(Binding, usize)> {
     let mut counts: BTreeMap<Binding, usize> = BTreeMap::new();
-    for m in samples {
-        *counts.entry(m.binding).or_default() += 1;
+    for b in bindings {
+        *counts.entry(b).or_default() += 1;
     }
     let mut v: Vec<(Binding, usize)> = counts.into_iter().collect();
     v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));

@@ -22,6 +22,16 @@
 //! its middle sample into two halves that each extend `split_overlap` samples across the cut,
 //! at most `max_split_depth` times. Pieces that still fail at the maximum depth are returned
 //! with their status: nothing is dropped.
+//!
+//! # Envelope cut
+//!
+//! [`solve_hosted`] first cuts each leg on the hosting envelope ([`Envelope::stretches`]):
+//! runs of samples no placement hosts come back unsolved as [`LegStatus::NotHostable`], a
+//! hostable sample no neighbour shares a placement with as [`LegStatus::TooShort`], and each
+//! run of hostable samples whose feasible (x₁, x₃) cells still intersect (for one drift x₂) is
+//! a piece `<leg>.e<k>` of its own, solved as above with the envelope's seeds (of that piece,
+//! and of each half the slicer makes of it) tried after the thesis' start. A leg the envelope
+//! holds whole is solved as one piece, as [`solve`] solves it.
 
 use std::time::{Duration, Instant};
 
@@ -30,6 +40,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::constraints::{CollisionModel, ConstraintError, Constraints};
+use crate::envelope::{Binding, Envelope, Stretch};
 use crate::facility::Facility;
 use crate::leg::Leg;
 use crate::mapping::eval::LegEval;
@@ -158,13 +169,16 @@ pub enum LegStatus {
     NotCertified,
     /// A single sample left beside a cut of the slicer: nothing to fly on its own.
     TooShort,
+    /// Samples no placement hosts, each on its own ([`crate::envelope`]): left out without
+    /// solving. The family that binds closest at most of them.
+    NotHostable(Binding),
     /// The leg could not be solved at all (mapper core or set-up error).
     Failed(String),
 }
 
 impl std::fmt::Display for LegStatus {
     /// The status in words, as tables print it: the serde name (`converged`,
-    /// `not_certified`, …), and `failed: <reason>`.
+    /// `not_certified`, …), `not_hostable: <family>` and `failed: <reason>`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             LegStatus::Converged => "converged",
@@ -174,6 +188,7 @@ impl std::fmt::Display for LegStatus {
             LegStatus::Stalled => "stalled",
             LegStatus::NotCertified => "not_certified",
             LegStatus::TooShort => "too_short",
+            LegStatus::NotHostable(b) => return write!(f, "not_hostable: {b}"),
             LegStatus::Failed(m) => return write!(f, "failed: {m}"),
         })
     }
@@ -293,6 +308,9 @@ pub(crate) struct Piece<'c, 'a> {
     pub(crate) cons: &'c Constraints,
     pub(crate) settings: &'c SolveSettings,
     pub(crate) indices: Option<&'c [usize]>,
+    /// Starts from the hosting envelope ([`crate::envelope::HostedPiece::seeds`]), tried with
+    /// the thesis' starts.
+    pub(crate) seeds: &'c [X],
 }
 
 /// SQP iterations and leg evaluations spent on a piece.
@@ -328,8 +346,9 @@ impl Piece<'_, '_> {
         LegProblem::new(self.core, self.cons, self.indices, self.settings.cost).with_backoff(tol)
     }
 
-    /// The best SQP run from the starts of [`starts`], and from the rescue seeds of
-    /// [`GridSeeds`] when none of them ends feasible.
+    /// The best SQP run from the starts of [`starts`]; when none of them ends feasible, from
+    /// the envelope's seeds; when none of those does either, from the rescue seeds of
+    /// [`GridSeeds`].
     fn best_start(&self, tally: &mut Tally) -> Result<SqpReport, String> {
         let settings = self.settings;
         let ms = &settings.multistart;
@@ -339,6 +358,13 @@ impl Piece<'_, '_> {
             sqp::multistart(make, &starts(self.core, ms), &settings.sqp).map_err(sqp_err)?;
         tally.add_runs(&reports);
         let mut report: SqpReport = reports[best].clone();
+        if !self.seeds.is_empty() && report.max_constraint > tol {
+            let (b, seeded) = sqp::multistart(make, self.seeds, &settings.sqp).map_err(sqp_err)?;
+            tally.add_runs(&seeded);
+            if seeded[b].rank(tol) < report.rank(tol) {
+                report = seeded[b].clone();
+            }
+        }
         if ms.rescue_seeds > 0 && report.max_constraint > tol {
             let (seeds, grid_evals) = grid_seeds(self.core, self.cons, &settings.cost, ms);
             tally.evaluations += grid_evals;
@@ -451,6 +477,19 @@ pub fn solve_one(
     parent: Option<usize>,
     depth: usize,
 ) -> LegOutcome {
+    solve_seeded(facility, leg, settings, &[], label, parent, depth)
+}
+
+/// [`solve_one`], the SQP also started from `seeds`.
+fn solve_seeded(
+    facility: &Facility,
+    leg: &Leg,
+    settings: &SolveSettings,
+    seeds: &[X],
+    label: String,
+    parent: Option<usize>,
+    depth: usize,
+) -> LegOutcome {
     let start = Instant::now();
     let core = match MapperCore::new(facility, leg) {
         Ok(c) => c,
@@ -467,6 +506,7 @@ pub fn solve_one(
         cons: &cons,
         settings,
         indices: indices.as_deref(),
+        seeds,
     };
     let s = match piece.solve() {
         Ok(s) => s,
@@ -492,67 +532,167 @@ pub fn solve_one(
     }
 }
 
-fn solve_tree(
-    facility: &Facility,
-    leg: &Leg,
-    settings: &SolveSettings,
-    label: String,
-    depth: usize,
-    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
-) -> Vec<LegOutcome> {
-    let parent = if depth == 0 { None } else { Some(leg.id) };
-    let out = solve_one(facility, leg, settings, label.clone(), parent, depth);
-    // The thesis splits on iteration/evaluation limits; infeasible, failed and uncertified
-    // pieces are split too (a shorter piece may be feasible). A feasible stalled piece is
-    // kept.
-    let failed_to_converge = !matches!(out.status, LegStatus::Converged | LegStatus::Stalled);
-    // Cuts at an interval the continuous-time check rejects lose only that interval; they
-    // may go `certify.max_cuts` levels deeper than the halving slicer.
-    let cut = out.status == LegStatus::NotCertified
-        && out
-            .motion
-            .and_then(|m| m.first)
-            .is_some_and(|v| v.between_samples);
-    let budget = settings.max_split_depth + if cut { settings.certify.max_cuts } else { 0 };
-    let split = if failed_to_converge && depth < budget {
-        divide(&out, settings)
-    } else {
-        None
-    };
-    if let Some(p) = progress {
-        p(LegProgress {
-            leg_id: leg.id,
-            label: label.clone(),
-            depth,
-            status: out.status.clone(),
-            final_piece: split.is_none(),
-        });
+/// The hosting envelope's view of one mission leg: where its pieces' seeds come from.
+#[derive(Clone, Copy)]
+struct Guide<'e> {
+    envelope: &'e Envelope,
+    /// The mission leg as given to the envelope, and its index there.
+    leg: &'e Leg,
+    index: usize,
+}
+
+impl Guide<'_> {
+    /// The envelope's seeds for `piece`, a piece of the mission leg (found by its mission
+    /// samples), inside `facility`'s bounds; empty when the envelope has none for it.
+    fn seeds(&self, piece: &Leg, facility: &Facility) -> Vec<X> {
+        let at = |m: usize| self.leg.samples.iter().position(|s| s.mission_index == m);
+        let (Some(a), Some(b)) = (at(piece.mission_range.0), at(piece.mission_range.1)) else {
+            return Vec::new();
+        };
+        let bounds = &facility.bounds;
+        self.envelope
+            .seeds(self.leg, self.index, [a, b])
+            .into_iter()
+            .map(|x| {
+                let [lo, hi] = bounds.x2_rad_s;
+                [bounds.wrap_x1(x[0]), x[1].clamp(lo, hi), x[2]]
+            })
+            .collect()
     }
-    let Some((a, b)) = split else {
-        return vec![out];
-    };
-    let side = |piece: Leg, k: usize| -> Vec<LegOutcome> {
-        let label = format!("{label}.{k}");
-        if piece.samples.len() < 2 {
-            // A single sample beside a cut: nothing to fly. Reported, not dropped.
-            let mut o = LegOutcome::failed(&piece, label, Some(leg.id), depth + 1, String::new());
-            o.status = LegStatus::TooShort;
-            if let Some(p) = progress {
-                p(LegProgress {
-                    leg_id: leg.id,
-                    label: o.label.clone(),
-                    depth: depth + 1,
-                    status: o.status.clone(),
-                    final_piece: true,
-                });
-            }
-            return vec![o];
+}
+
+/// What the pieces of one mission leg share: the facility, the settings, the envelope's
+/// guide and the progress callback.
+#[derive(Clone, Copy)]
+struct Tree<'a> {
+    facility: &'a Facility,
+    settings: &'a SolveSettings,
+    guide: Option<Guide<'a>>,
+    progress: Option<&'a (dyn Fn(LegProgress) + Sync)>,
+    /// Split depth of the tree's root: 0 for a whole mission leg, 1 for a piece of the
+    /// envelope's cut (the halving slicer may go `max_split_depth` deeper).
+    root: usize,
+}
+
+impl Tree<'_> {
+    fn report(&self, o: &LegOutcome, final_piece: bool) {
+        if let Some(p) = self.progress {
+            p(LegProgress {
+                leg_id: o.leg.id,
+                label: o.label.clone(),
+                depth: o.depth,
+                status: o.status.clone(),
+                final_piece,
+            });
         }
-        solve_tree(facility, &piece, settings, label, depth + 1, progress)
-    };
-    let (mut ra, rb) = rayon::join(|| side(a, 0), || side(b, 1));
-    ra.extend(rb);
-    ra
+    }
+
+    /// A piece not solved (a single sample, or samples no placement hosts), reported.
+    fn unsolved(&self, piece: &Leg, label: String, depth: usize, status: LegStatus) -> LegOutcome {
+        let mut o = LegOutcome::failed(piece, label, Some(piece.id), depth, String::new());
+        o.status = status;
+        self.report(&o, true);
+        o
+    }
+
+    /// Solves `leg` (seeded by the guide), and splits it when it does not make it.
+    fn solve(&self, leg: &Leg, label: String, depth: usize) -> Vec<LegOutcome> {
+        let settings = self.settings;
+        let parent = if depth == 0 { None } else { Some(leg.id) };
+        let seeds = self
+            .guide
+            .map_or_else(Vec::new, |g| g.seeds(leg, self.facility));
+        let out = solve_seeded(
+            self.facility,
+            leg,
+            settings,
+            &seeds,
+            label.clone(),
+            parent,
+            depth,
+        );
+        // The thesis splits on iteration/evaluation limits; infeasible, failed and uncertified
+        // pieces are split too (a shorter piece may be feasible). A feasible stalled piece is
+        // kept.
+        let failed_to_converge = !matches!(out.status, LegStatus::Converged | LegStatus::Stalled);
+        // Cuts at an interval the continuous-time check rejects lose only that interval; they
+        // may go `certify.max_cuts` levels deeper than the halving slicer.
+        let cut = out.status == LegStatus::NotCertified
+            && out
+                .motion
+                .and_then(|m| m.first)
+                .is_some_and(|v| v.between_samples);
+        let budget =
+            self.root + settings.max_split_depth + if cut { settings.certify.max_cuts } else { 0 };
+        let split = if failed_to_converge && depth < budget {
+            divide(&out, settings)
+        } else {
+            None
+        };
+        self.report(&out, split.is_none());
+        let Some((a, b)) = split else {
+            return vec![out];
+        };
+        let side = |piece: Leg, k: usize| -> Vec<LegOutcome> {
+            let label = format!("{label}.{k}");
+            if piece.samples.len() < 2 {
+                // A single sample beside a cut: nothing to fly. Reported, not dropped.
+                return vec![self.unsolved(&piece, label, depth + 1, LegStatus::TooShort)];
+            }
+            self.solve(&piece, label, depth + 1)
+        };
+        let (mut ra, rb) = rayon::join(|| side(a, 0), || side(b, 1));
+        ra.extend(rb);
+        ra
+    }
+
+    /// Solves mission leg `leg` (at `index` in the envelope) on the envelope's cut: a leg one
+    /// placement may hold whole is solved whole; otherwise each stretch is a piece of its own
+    /// (labelled `<leg>.e<k>`), hosted ones solved, the others left out unsolved.
+    fn solve_leg(self, leg: &Leg, index: usize, envelope: Option<&Envelope>) -> Vec<LegOutcome> {
+        let label = leg.id.to_string();
+        let Some(envelope) = envelope else {
+            return self.solve(leg, label, 0);
+        };
+        let tree = Tree {
+            guide: Some(Guide {
+                envelope,
+                leg,
+                index,
+            }),
+            ..self
+        };
+        let stretches = envelope.stretches(leg, index);
+        let last = leg.samples.len().saturating_sub(1);
+        let whole = matches!(stretches.as_slice(), [Stretch::Hosted(p)] if p.samples == [0, last]);
+        if whole || stretches.is_empty() {
+            return tree.solve(leg, label, 0);
+        }
+        let tree = Tree { root: 1, ..tree };
+        let per: Vec<Vec<LegOutcome>> = stretches
+            .par_iter()
+            .enumerate()
+            .map(|(k, stretch)| {
+                let label = format!("{}.e{k}", leg.id);
+                let [a, b] = stretch.samples();
+                let Some(piece) = sub_leg(leg, a, b) else {
+                    let o = LegOutcome::failed(leg, label, Some(leg.id), 1, "no such piece".into());
+                    return vec![o];
+                };
+                match stretch {
+                    Stretch::Hosted(_) => tree.solve(&piece, label, 1),
+                    Stretch::NotHostable { binding, .. } => {
+                        let b = binding.first().map_or(Binding::ALL[0], |b| b.0);
+                        vec![tree.unsolved(&piece, label, 1, LegStatus::NotHostable(b))]
+                    }
+                    Stretch::Lone { .. } => {
+                        vec![tree.unsolved(&piece, label, 1, LegStatus::TooShort)]
+                    }
+                }
+            })
+            .collect();
+        per.into_iter().flatten().collect()
+    }
 }
 
 /// Solves every leg (in parallel with rayon, on `settings.threads` threads when given) and
@@ -564,6 +704,34 @@ pub fn solve(
     settings: &SolveSettings,
     progress: Option<&(dyn Fn(LegProgress) + Sync)>,
 ) -> Vec<LegOutcome> {
+    solve_legs(facility, legs, None, settings, progress)
+}
+
+/// [`solve`], guided by the hosting envelope of `legs` ([`crate::envelope::envelope`] of the
+/// same legs, in the same order): each leg is cut by [`Envelope::stretches`] where the
+/// hostable samples run out or no single placement holds them; samples no placement hosts
+/// come back unsolved as [`LegStatus::NotHostable`] pieces (one per run, with the binding
+/// family), a lone hostable sample as [`LegStatus::TooShort`]; the hosted pieces are solved
+/// and, when the thesis' start does not end feasible, started from the envelope's seeds
+/// ([`crate::envelope::HostedPiece::seeds`]) before the grid rescue and the halving slicer.
+/// A leg the envelope hosts whole with one placement is solved as [`solve`] solves it.
+pub fn solve_hosted(
+    facility: &Facility,
+    legs: &[Leg],
+    envelope: &Envelope,
+    settings: &SolveSettings,
+    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
+) -> Vec<LegOutcome> {
+    solve_legs(facility, legs, Some(envelope), settings, progress)
+}
+
+fn solve_legs(
+    facility: &Facility,
+    legs: &[Leg],
+    envelope: Option<&Envelope>,
+    settings: &SolveSettings,
+    progress: Option<&(dyn Fn(LegProgress) + Sync)>,
+) -> Vec<LegOutcome> {
     if let Err(e) = settings.validate() {
         let t = Instant::now();
         return legs
@@ -571,10 +739,18 @@ pub fn solve(
             .map(|l| failed(l, l.id.to_string(), None, 0, e.to_string(), t))
             .collect();
     }
+    let tree = Tree {
+        facility,
+        settings,
+        guide: None,
+        progress,
+        root: 0,
+    };
     let run = || -> Vec<LegOutcome> {
         let per_leg: Vec<Vec<LegOutcome>> = legs
             .par_iter()
-            .map(|l| solve_tree(facility, l, settings, l.id.to_string(), 0, progress))
+            .enumerate()
+            .map(|(k, l)| tree.solve_leg(l, k, envelope))
             .collect();
         per_leg.into_iter().flatten().collect()
     };
@@ -601,6 +777,14 @@ impl From<ConstraintError> for LegStatus {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn not_hostable_names_its_family() {
+        let s = LegStatus::NotHostable(Binding::Reach);
+        assert_eq!(s.to_string(), "not_hostable: reach");
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(serde_json::from_str::<LegStatus>(&json).unwrap(), s);
+    }
 
     /// Every status without data.
     const UNIT_STATUSES: [LegStatus; 7] = [
