@@ -4,7 +4,7 @@
 //! mission sample and whether the plan verifies.
 //!
 //! ```text
-//! cargo run --release -p raffaello-mapper --example coverage_survey -- [--threads N] SET...
+//! cargo run --release -p raffaello-mapper --example coverage_survey -- [--threads N] [--pieces] SET...
 //! ```
 //! A SET is `families` (the 24 generated missions of `mission::generate::families()` at
 //! δ_L = 1/2000), `practice` (the two practice missions of `tests/data/missions/` at 1/2000 and
@@ -12,6 +12,8 @@
 //! the default scale), `seventy` (the 20,161 samples of `mission::generate::seventy_days()` at
 //! the default scale, for the run time's growth with the samples). Without a SET, all of them
 //! but `seventy`.
+//!
+//! `--pieces` lists, under each mission, the pieces left out of the plan and why.
 //!
 //! The time column is the process's user CPU seconds spent mapping the mission (read from
 //! `/proc/self/stat` where there is one, wall seconds elsewhere): on a shared machine, wall time
@@ -46,10 +48,13 @@ fn user_seconds() -> Option<f64> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut threads = None;
+    let mut list_pieces = false;
     let mut sets = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
-        if a == "--threads" {
+        if a == "--pieces" {
+            list_pieces = true;
+        } else if a == "--threads" {
             threads = Some(args.next().ok_or("--threads N")?.parse::<usize>()?);
         } else {
             sets.push(a);
@@ -163,6 +168,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             secs,
             1e3 * secs / c.mission_samples as f64
         );
+        if list_pieces {
+            for p in r.left_out() {
+                let o = &p.outcome;
+                println!(
+                    "    {:<12} mission samples {:>5}-{:<5} {:>5} samples  {}",
+                    o.label,
+                    o.leg.mission_range.0,
+                    o.leg.mission_range.1,
+                    o.leg.samples.len(),
+                    p.left_out.as_deref().unwrap_or("")
+                );
+            }
+        }
     }
     Ok(())
 }

@@ -12,6 +12,7 @@ mod facility_layout;
 mod facility_mount;
 mod facility_toml;
 mod legs_certify;
+mod legs_envelope;
 mod legs_grid;
 mod legs_solve;
 mod mission_attitude_conventions;

@@ -31,7 +31,10 @@
 //! run of hostable samples whose feasible (x₁, x₃) cells still intersect (for one drift x₂) is
 //! a piece `<leg>.e<k>` of its own, solved as above with the envelope's seeds (of that piece,
 //! and of each half the slicer makes of it) tried after the thesis' start. A leg the envelope
-//! holds whole is solved as one piece, as [`solve`] solves it.
+//! holds whole is solved as one piece, as [`solve`] solves it. The grid's intersection is
+//! conservative (cells of 10°, a few drift candidates): a run of hostable samples it cuts is
+//! first solved whole, without splitting, and kept whole when that flies (on a leg with no
+//! unhostable sample, this is [`solve`]'s first attempt).
 
 use std::time::{Duration, Instant};
 
@@ -346,9 +349,9 @@ impl Piece<'_, '_> {
         LegProblem::new(self.core, self.cons, self.indices, self.settings.cost).with_backoff(tol)
     }
 
-    /// The best SQP run from the starts of [`starts`]; when none of them ends feasible, from
-    /// the envelope's seeds; when none of those does either, from the rescue seeds of
-    /// [`GridSeeds`].
+    /// The best SQP run from the starts of [`starts`]; when none of them ends feasible and
+    /// settled (converged or stalled), from the envelope's seeds; when none of those ends
+    /// feasible either, from the rescue seeds of [`GridSeeds`].
     fn best_start(&self, tally: &mut Tally) -> Result<SqpReport, String> {
         let settings = self.settings;
         let ms = &settings.multistart;
@@ -358,7 +361,10 @@ impl Piece<'_, '_> {
             sqp::multistart(make, &starts(self.core, ms), &settings.sqp).map_err(sqp_err)?;
         tally.add_runs(&reports);
         let mut report: SqpReport = reports[best].clone();
-        if !self.seeds.is_empty() && report.max_constraint > tol {
+        // The seeds also get their chance when the thesis' start stopped feasible but short of
+        // a verdict (iteration or evaluation limit): that piece could not be flown either.
+        let settled = matches!(report.status, SqpStatus::Converged | SqpStatus::Stalled(_));
+        if !self.seeds.is_empty() && (report.max_constraint > tol || !settled) {
             let (b, seeded) = sqp::multistart(make, self.seeds, &settings.sqp).map_err(sqp_err)?;
             tally.add_runs(&seeded);
             if seeded[b].rank(tol) < report.rank(tol) {
@@ -647,8 +653,9 @@ impl Tree<'_> {
     }
 
     /// Solves mission leg `leg` (at `index` in the envelope) on the envelope's cut: a leg one
-    /// placement may hold whole is solved whole; otherwise each stretch is a piece of its own
-    /// (labelled `<leg>.e<k>`), hosted ones solved, the others left out unsolved.
+    /// placement may hold whole is solved whole; otherwise each run of hostable samples is
+    /// tried whole first (the grid's intersection is conservative), then cut into its
+    /// stretches (labelled `<leg>.e<k>`), hosted ones solved, the others left out unsolved.
     fn solve_leg(self, leg: &Leg, index: usize, envelope: Option<&Envelope>) -> Vec<LegOutcome> {
         let label = leg.id.to_string();
         let Some(envelope) = envelope else {
@@ -669,29 +676,84 @@ impl Tree<'_> {
             return tree.solve(leg, label, 0);
         }
         let tree = Tree { root: 1, ..tree };
-        let per: Vec<Vec<LegOutcome>> = stretches
-            .par_iter()
-            .enumerate()
-            .map(|(k, stretch)| {
-                let label = format!("{}.e{k}", leg.id);
-                let [a, b] = stretch.samples();
-                let Some(piece) = sub_leg(leg, a, b) else {
-                    let o = LegOutcome::failed(leg, label, Some(leg.id), 1, "no such piece".into());
-                    return vec![o];
-                };
-                match stretch {
-                    Stretch::Hosted(_) => tree.solve(&piece, label, 1),
-                    Stretch::NotHostable { binding, .. } => {
-                        let b = binding.first().map_or(Binding::ALL[0], |b| b.0);
-                        vec![tree.unsolved(&piece, label, 1, LegStatus::NotHostable(b))]
-                    }
-                    Stretch::Lone { .. } => {
-                        vec![tree.unsolved(&piece, label, 1, LegStatus::TooShort)]
-                    }
+        // Runs: an unhostable stretch on its own, or the stretches between two of them.
+        let not_hostable = |s: &Stretch| matches!(s, Stretch::NotHostable { .. });
+        let mut runs: Vec<(usize, &[Stretch])> = Vec::new();
+        let mut k = 0;
+        while k < stretches.len() {
+            let mut end = k + 1;
+            if !not_hostable(&stretches[k]) {
+                while end < stretches.len() && !not_hostable(&stretches[end]) {
+                    end += 1;
                 }
-            })
+            }
+            runs.push((k, &stretches[k..end]));
+            k = end;
+        }
+        let per: Vec<Vec<LegOutcome>> = runs
+            .par_iter()
+            .map(|&(k, run)| tree.solve_run(leg, k, run))
             .collect();
         per.into_iter().flatten().collect()
+    }
+
+    /// A run of stretches of mission leg `leg`'s cut, the first of them its `first`-th: when
+    /// the run has more than one, it is solved whole first (no split) and kept when that
+    /// flies; otherwise each stretch is solved (or left out) on its own.
+    fn solve_run(&self, leg: &Leg, first: usize, run: &[Stretch]) -> Vec<LegOutcome> {
+        let (Some(s0), Some(s1)) = (run.first(), run.last()) else {
+            return Vec::new();
+        };
+        let ([a, _], [_, b]) = (s0.samples(), s1.samples());
+        if run.len() > 1 {
+            if let Some(piece) = sub_leg(leg, a, b) {
+                let whole_leg = a == 0 && b + 1 == leg.samples.len();
+                let (label, parent, depth) = if whole_leg {
+                    (leg.id.to_string(), None, 0)
+                } else {
+                    (format!("{}.e{first}", leg.id), Some(leg.id), 1)
+                };
+                let o = solve_seeded(
+                    self.facility,
+                    &piece,
+                    self.settings,
+                    &[],
+                    label,
+                    parent,
+                    depth,
+                );
+                let flies = matches!(o.status, LegStatus::Converged | LegStatus::Stalled)
+                    && o.max_constraint <= 0.0;
+                self.report(&o, flies);
+                if flies {
+                    return vec![o];
+                }
+            }
+        }
+        let per: Vec<Vec<LegOutcome>> = run
+            .par_iter()
+            .enumerate()
+            .map(|(j, stretch)| self.solve_stretch(leg, first + j, stretch))
+            .collect();
+        per.into_iter().flatten().collect()
+    }
+
+    /// Stretch `k` of mission leg `leg`'s cut: solved when hosted, left out otherwise.
+    fn solve_stretch(&self, leg: &Leg, k: usize, stretch: &Stretch) -> Vec<LegOutcome> {
+        let label = format!("{}.e{k}", leg.id);
+        let [a, b] = stretch.samples();
+        let Some(piece) = sub_leg(leg, a, b) else {
+            let o = LegOutcome::failed(leg, label, Some(leg.id), 1, "no such piece".into());
+            return vec![o];
+        };
+        match stretch {
+            Stretch::Hosted(_) => self.solve(&piece, label, 1),
+            Stretch::NotHostable { binding, .. } => {
+                let b = binding.first().map_or(Binding::ALL[0], |b| b.0);
+                vec![self.unsolved(&piece, label, 1, LegStatus::NotHostable(b))]
+            }
+            Stretch::Lone { .. } => vec![self.unsolved(&piece, label, 1, LegStatus::TooShort)],
+        }
     }
 }
 
