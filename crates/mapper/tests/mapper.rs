@@ -15,6 +15,7 @@ mod facility_toml;
 mod fixtures;
 mod lamp_search;
 mod legs_certify;
+mod legs_envelope;
 mod legs_grid;
 mod legs_solve;
 mod mission_attitude_conventions;
