@@ -18,8 +18,12 @@ use raffaello_mapper::validation::ValidationReport;
 use std::fmt::Write as _;
 use std::path::Path;
 
+mod coverage;
+mod coverage_svg;
 mod landscape;
 mod landscape_svg;
+
+pub(crate) use coverage::Coverage;
 
 pub(crate) use landscape::Request as LandscapeRequest;
 
@@ -495,16 +499,81 @@ fn landscape_figure(
     }
 }
 
+/// The coverage figures' data: `given` by a caller that holds the run, else rebuilt from the
+/// inputs the plan records. When that fails the figures are left out: the reason, also
+/// logged as a warning.
+fn coverage_of(
+    p: &Plan,
+    f: &Facility,
+    req: &LandscapeRequest,
+    given: Option<Coverage>,
+) -> Result<Coverage, String> {
+    match given {
+        Some(c) => Ok(c),
+        None => Coverage::of_plan(p, f, req.plan_dir.as_deref()).map_err(|e| {
+            tracing::warn!("no coverage figures: {e:#}");
+            format!("{e:#}")
+        }),
+    }
+}
+
+/// The coverage figures (none when `cov` says why not) and the coverage paragraph of
+/// `index.html`.
+fn coverage_figures(
+    cov: &Result<Coverage, String>,
+) -> (Vec<(&'static str, String, String)>, String) {
+    match cov {
+        Ok(c) => (
+            vec![
+                (
+                    "coverage_timeline.svg",
+                    "Coverage over mission time".to_string(),
+                    coverage_svg::timeline(c),
+                ),
+                (
+                    "coverage_scatter.svg",
+                    "Mission samples by range and phase angle".to_string(),
+                    coverage_svg::scatter(c),
+                ),
+            ],
+            format!("<p>Coverage: {}.</p>\n", esc(&c.summary())),
+        ),
+        Err(why) => (
+            Vec::new(),
+            format!("<p>Coverage figures not drawn: {}</p>\n", esc(why)),
+        ),
+    }
+}
+
+/// The per-leg table of `index.html`.
+fn leg_table(p: &Plan) -> String {
+    let mut html = String::from("<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\"><tr><th>leg</th><th>piece</th><th>hemisphere</th><th>samples</th><th>start [s]</th><th>end [s]</th><th>x1 [rad]</th><th>x2 [rad/s]</th><th>x3</th><th>cost</th><th>max g</th><th>status</th></tr>\n");
+    for l in &p.legs {
+        let (r, place) = (&l.record.summary, &l.record);
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.4}</td><td>{:.3e}</td><td>{:.4}</td><td>{:.4}</td><td>{:.3e}</td><td>{}</td></tr>",
+            r.id, esc(&r.label), r.hemisphere, place.samples, place.time_range[0], place.time_range[1], r.x[0], r.x[1], r.x[2], r.cost, r.max_constraint, esc(&crate::run::status_str(&r.status))
+        );
+    }
+    html.push_str("</table>\n");
+    html
+}
+
 /// Write every figure and `index.html` into `dir` for `plan` in `facility`; the landscape of
-/// the leg `req` asks for. Everything is computed before the first file is written.
+/// the leg `req` asks for; the coverage figures of `coverage` (when the caller holds the run)
+/// or of the envelope rebuilt from the plan's inputs. Everything is computed before the first
+/// file is written.
 pub(crate) fn write_plan_report(
     dir: &Path,
     p: &Plan,
     f: &Facility,
     req: &LandscapeRequest,
+    coverage: Option<Coverage>,
     inputs: &Inputs,
 ) -> anyhow::Result<Vec<String>> {
     let land = landscape_figure(p, f, req)?;
+    let (coverage_svgs, coverage_html) = coverage_figures(&coverage_of(p, f, req, coverage));
     crate::files::prepare_dir(dir, "report directory")?;
     let d = derive(p, f);
     let mut figures = vec![
@@ -535,6 +604,7 @@ pub(crate) fn write_plan_report(
             top_view(&d, f),
         ),
     ];
+    figures.extend(coverage_svgs);
     let mut data_files = Vec::new();
     let mut zoom_svg = None;
     let landscape_html = match &land {
@@ -572,16 +642,9 @@ pub(crate) fn write_plan_report(
             esc(why)
         ),
     };
-    let mut html = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>raffaello-map report</title></head><body><h1>raffaello-map report</h1>\n<table border=\"1\" cellspacing=\"0\" cellpadding=\"3\"><tr><th>leg</th><th>piece</th><th>hemisphere</th><th>samples</th><th>start [s]</th><th>end [s]</th><th>x1 [rad]</th><th>x2 [rad/s]</th><th>x3</th><th>cost</th><th>max g</th><th>status</th></tr>\n");
-    for l in &p.legs {
-        let (r, place) = (&l.record.summary, &l.record);
-        let _ = writeln!(
-            html,
-            "<tr><td>{}</td><td>{}</td><td>{:?}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.4}</td><td>{:.3e}</td><td>{:.4}</td><td>{:.4}</td><td>{:.3e}</td><td>{}</td></tr>",
-            r.id, esc(&r.label), r.hemisphere, place.samples, place.time_range[0], place.time_range[1], r.x[0], r.x[1], r.x[2], r.cost, r.max_constraint, esc(&crate::run::status_str(&r.status))
-        );
-    }
-    html.push_str("</table>\n");
+    let mut html = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>raffaello-map report</title></head><body><h1>raffaello-map report</h1>\n");
+    html.push_str(&coverage_html);
+    html.push_str(&leg_table(p));
     let mut names = Vec::new();
     for (name, title, svg) in figures {
         crate::files::write(&dir.join(name), svg.as_bytes(), inputs)?;
@@ -628,7 +691,14 @@ pub(crate) fn write_report(
         pieces: Some(landscape::pieces_of(run)),
         ..LandscapeRequest::default()
     };
-    write_plan_report(dir, &p, &run.facility, &req, inputs)
+    write_plan_report(
+        dir,
+        &p,
+        &run.facility,
+        &req,
+        Some(Coverage::of_run(run)),
+        inputs,
+    )
 }
 
 /// Run the command.
@@ -636,7 +706,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
     let mut phases = crate::Phases::start();
     crate::files::check_dir(&args.out, "--out")?;
     let mut inputs = Inputs::default();
-    let (p, f, pieces) = match &args.plan {
+    let (p, f, pieces, coverage) = match &args.plan {
         Some(path) => {
             let input = crate::files::read_input(path, "--plan")?;
             inputs.0.push(input.id.clone());
@@ -649,7 +719,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
                     &format!("{} (facility metadata)", path.display()),
                 )?,
             };
-            (p, f, None)
+            (p, f, None, None)
         }
         None => {
             // The embedded mission in the facility given (or the embedded one), mapped with the
@@ -661,7 +731,13 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             let run = crate::run::map_with_progress(&cfg, false)?;
             let (bytes, _) = plan::encode(&run.plan)?;
             let pieces = landscape::pieces_of(&run);
-            (plan::read(&bytes)?, run.facility, Some(pieces))
+            let coverage = Coverage::of_run(&run);
+            (
+                plan::read(&bytes)?,
+                run.facility,
+                Some(pieces),
+                Some(coverage),
+            )
         }
     };
     phases.done(if args.plan.is_some() { "read" } else { "map" });
@@ -675,7 +751,7 @@ pub(crate) fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
             .map(Path::to_path_buf),
         pieces,
     };
-    let names = write_plan_report(&args.out, &p, &f, &req, &inputs)?;
+    let names = write_plan_report(&args.out, &p, &f, &req, coverage, &inputs)?;
     phases.done("report");
     if !args.quiet {
         for n in names {

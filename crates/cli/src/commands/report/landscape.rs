@@ -316,7 +316,7 @@ fn recorded<'p>(p: &'p Plan, role: &str) -> Option<&'p plan::InputRecord> {
 }
 
 /// The mission the plan was made from.
-fn mission_of(p: &Plan, plan_dir: Option<&Path>) -> anyhow::Result<Mission> {
+pub(super) fn mission_of(p: &Plan, plan_dir: Option<&Path>) -> anyhow::Result<Mission> {
     if let Some(embedded) = recorded(p, "embedded") {
         let m = raffaello_mapper::mission::itokawa::mission();
         let got = plan::sha256_hex(raffaello_mapper::mission::export::csv(m).as_bytes());
