@@ -414,3 +414,119 @@ fn map_report_draws_the_landscape_of_the_first_leg() {
     assert_eq!(grid_rows(&d.join("mrep/landscape.csv")).len(), 72 * 41);
     assert_eq!(grid_rows(&d.join("mrep/landscape_zoom.csv")).len(), 72 * 41);
 }
+
+/// Per `data-class`, the sample counts of a coverage figure's legend.
+fn legend_counts(doc: &roxmltree::Document<'_>) -> std::collections::BTreeMap<String, usize> {
+    doc.descendants()
+        .filter(|n| n.attribute("class") == Some("legend-entry"))
+        .map(|n| {
+            let class = n.attribute("data-class").unwrap().to_string();
+            (class, n.attribute("data-count").unwrap().parse().unwrap())
+        })
+        .collect()
+}
+
+/// The coverage figures in `rep` agree with `map --json`'s coverage `v` and with each other:
+/// the legend counts every mission sample, mapped and hostable as the run counts them.
+fn check_coverage_figures(rep: &Path, v: &serde_json::Value) {
+    let cov = &v["coverage"];
+    let n = cov["mission_samples"].as_u64().unwrap() as usize;
+    let h = cov["hostable"].as_u64().unwrap() as usize;
+    let m = cov["mapped"].as_u64().unwrap() as usize;
+    assert!(m > 0 && m <= h && h <= n, "{cov}");
+    let mut legends = Vec::new();
+    for name in ["coverage_timeline.svg", "coverage_scatter.svg"] {
+        let text = std::fs::read_to_string(rep.join(name)).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let counts = legend_counts(&doc);
+        assert_eq!(counts.values().sum::<usize>(), n, "{name}: {counts:?}");
+        assert_eq!(counts.get("mapped").copied().unwrap_or(0), m, "{name}");
+        let hostable = counts.get("hostable").copied().unwrap_or(0);
+        assert_eq!(m + hostable, h, "{name}: mapped ⊆ hostable");
+        for class in counts.keys() {
+            assert!(
+                ["mapped", "hostable"].contains(&class.as_str())
+                    || class.starts_with("unhostable-"),
+                "{class}"
+            );
+        }
+        if name == "coverage_timeline.svg" {
+            let mut bands = std::collections::BTreeMap::<String, usize>::new();
+            let g = doc
+                .descendants()
+                .find(|n| n.attribute("id") == Some("bands"))
+                .unwrap();
+            for r in g.children().filter(|c| c.has_tag_name("rect")) {
+                let k = r.attribute("data-class").unwrap().to_string();
+                *bands.entry(k).or_insert(0) += r
+                    .attribute("data-samples")
+                    .unwrap()
+                    .parse::<usize>()
+                    .unwrap();
+            }
+            assert_eq!(bands, counts, "timeline bands");
+        }
+        legends.push(counts);
+    }
+    assert_eq!(legends[0], legends[1]);
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(
+        html.contains(&format!("Coverage: {n} mission samples, {h} hostable")),
+        "{html}"
+    );
+    assert!(html.contains("coverage_timeline.svg") && html.contains("coverage_scatter.svg"));
+}
+
+#[test]
+fn coverage_figures_count_what_map_counts() {
+    // From the plan file (envelope rebuilt from the recorded CSV) and from the run itself.
+    let (dir, v) = fixture();
+    let d = dir.path();
+    check_coverage_figures(&d.join("rep"), v);
+    let r = run_in(
+        d,
+        &[
+            "map",
+            "--csv",
+            "short.csv",
+            "--out",
+            "c.mcap",
+            "--report",
+            "crep",
+            "--json",
+        ],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    let w: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(w["coverage"], v["coverage"]);
+    check_coverage_figures(&d.join("crep"), &w);
+    for name in ["coverage_timeline.svg", "coverage_scatter.svg"] {
+        let a = std::fs::read(d.join("rep").join(name)).unwrap();
+        assert_eq!(
+            a,
+            std::fs::read(d.join("crep").join(name)).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn coverage_figures_are_left_out_with_a_reason_away_from_the_inputs() {
+    let (dir, _) = fixture();
+    let away = tempfile::tempdir().unwrap();
+    let a = away.path();
+    std::fs::copy(dir.path().join("p.mcap"), a.join("p.mcap")).unwrap();
+    let r = run_in(
+        a,
+        &["report", "--plan", "p.mcap", "--out", "rep", "--quiet"],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    assert!(a.join("rep/reach.svg").exists());
+    assert!(!a.join("rep/coverage_timeline.svg").exists());
+    assert!(!a.join("rep/coverage_scatter.svg").exists());
+    let html = std::fs::read_to_string(a.join("rep/index.html")).unwrap();
+    assert!(html.contains("Coverage figures not drawn: "), "{html}");
+    assert!(html.contains("short.csv"), "{html}");
+}

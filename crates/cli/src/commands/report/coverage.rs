@@ -272,6 +272,37 @@ mod tests {
     }
 
     #[test]
+    fn embedded_figures_are_small() {
+        let c = Coverage::of_run(embedded());
+        let (t, s) = (
+            super::super::coverage_svg::timeline(&c).len(),
+            super::super::coverage_svg::scatter(&c).len(),
+        );
+        eprintln!("embedded mission: timeline {t} B, scatter {s} B");
+        assert!(t < 60_000 && s < 150_000, "{t} {s}");
+    }
+
+    /// The 70-day mission's envelope (20,161 samples; several seconds): the figures' sizes
+    /// with every hostable sample taken as mapped and with none mapped.
+    #[test]
+    #[ignore = "computes a 20,161-sample envelope; run with --ignored to measure"]
+    fn long_mission_figures_are_small() {
+        let f = Facility::raffaello();
+        let m = raffaello_mapper::mission::generate::seventy_days().mission();
+        let e = run::envelope(&m, &f, &MapSettings::for_facility(&f)).unwrap();
+        let hosted: Vec<bool> = e.envelope.mission.iter().map(|h| h.hostable).collect();
+        for mapped in [hosted.clone(), vec![false; hosted.len()]] {
+            let c = Coverage::new(&m.epoch0, &e.envelope.mission, &mapped);
+            let (t, s) = (
+                super::super::coverage_svg::timeline(&c).len(),
+                super::super::coverage_svg::scatter(&c).len(),
+            );
+            eprintln!("{}: timeline {t} B, scatter {s} B", c.summary());
+            assert!(t < 150_000 && s < 250_000, "{t} {s}");
+        }
+    }
+
+    #[test]
     fn a_plan_file_gives_the_runs_classes() {
         let run = embedded();
         let p = plan_of(run);
