@@ -105,11 +105,12 @@ fn header(s: &mut String, title: &str, caption: &str) {
     );
 }
 
-/// The plot area's frame with its data range, the ticks (with grid lines when `grid`) and the
-/// axis labels; `y_ticks` empty for no y axis.
-fn axes(s: &mut String, f: &Frame, labels: [&str; 2], y_ticks: &[f64], grid: bool) {
+/// The plot area's frame with its data range, the ticks `[x, y]` (with grid lines when
+/// `grid`) and the axis labels; no y ticks for no y axis.
+fn axes(s: &mut String, f: &Frame, labels: [&str; 2], ticks: [&[f64]; 2], grid: bool) {
     let bottom = TOP + f.h;
-    for v in nice_ticks(f.x[0], f.x[1], 8) {
+    let y_ticks = ticks[1];
+    for &v in ticks[0] {
         let x = f.px(v);
         if grid {
             let _ = write!(
@@ -209,14 +210,32 @@ fn square(c: Class, x: f64, y: f64) -> String {
     )
 }
 
-/// Seconds per unit of the time axis and the unit's name: days when the mission spans more
-/// than three days, else hours.
+/// Seconds per unit of the time axis and the unit's name: minutes up to two hours, hours up
+/// to three days, days beyond.
 fn time_unit(span_s: f64) -> (f64, &'static str) {
     if span_s > 3.0 * 86_400.0 {
         (86_400.0, "d")
-    } else {
+    } else if span_s > 2.0 * 3_600.0 {
         (3_600.0, "h")
+    } else {
+        (60.0, "min")
     }
+}
+
+/// Ticks of the time axis `x` in `unit`: hours on steps of 1, 2, 3, 6, 12 or 24 h (at most
+/// ten ticks), minutes and days on 1-2-5 steps.
+fn time_ticks(x: [f64; 2], unit: f64) -> Vec<f64> {
+    if unit != 3_600.0 {
+        return nice_ticks(x[0], x[1], 8);
+    }
+    let span = x[1] - x[0];
+    let step = [1.0, 2.0, 3.0, 6.0, 12.0, 24.0]
+        .into_iter()
+        .find(|st| span / st <= 10.0)
+        .unwrap_or(24.0);
+    let first = (x[0] / step - 1e-9).ceil() as i64;
+    let last = (x[1] / step + 1e-9).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// The timeline figure.
@@ -245,7 +264,7 @@ pub(crate) fn timeline(c: &Coverage) -> String {
     draw_bands(&mut s, &bands(c, f.x, unit), &f);
     plot_area(&mut s, &f);
     let xl = format!("mission time since {} [{name}]", c.epoch0);
-    axes(&mut s, &f, [&xl, ""], &[], false);
+    axes(&mut s, &f, [&xl, ""], [&time_ticks(f.x, unit), &[]], false);
     let counts = c.counts();
     let below = legend(&mut s, &counts, square);
     svg_doc(W, (TOP + BAND_H + BOTTOM).max(below + 8.0), &s)
@@ -475,13 +494,13 @@ pub(crate) fn scatter(c: &Coverage) -> String {
         "Mission samples by range and phase angle",
         &scatter_caption(drawn, c.samples.len()),
     );
-    let y_ticks = nice_ticks(0.0, 180.0, 9);
+    let y_ticks: Vec<f64> = (0..=6).map(|k| 30.0 * f64::from(k)).collect();
     let xl = format!("range from the target centre (unscaled) [{name}]");
     axes(
         &mut s,
         &f,
         [&xl, "phase angle Sun–target–spacecraft [deg]"],
-        &y_ticks,
+        [&nice_ticks(f.x[0], f.x[1], 8), &y_ticks],
         true,
     );
     let _ = write!(
@@ -722,6 +741,15 @@ mod tests {
         assert!(svg.contains("[d]</text>"), "14 days in days");
         // Ticks: 14 days of samples → whole numbers of days.
         assert!(svg.contains(">10</text>"), "tick 10 d");
+        assert_eq!(
+            time_ticks([0.0, 48.2], 3_600.0),
+            [0.0, 6.0, 12.0, 18.0, 24.0, 30.0, 36.0, 42.0, 48.0]
+        );
+        assert_eq!(time_ticks([0.5, 4.0], 3_600.0), [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(time_ticks([0.0, 70.0], 86_400.0), nice_ticks(0.0, 70.0, 8));
+        assert_eq!(time_unit(5.0 * 3600.0).1, "h");
+        assert_eq!(time_unit(3600.0).1, "min");
+        assert_eq!(time_unit(70.0 * 86_400.0).1, "d");
     }
 
     #[test]
