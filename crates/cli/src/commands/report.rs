@@ -1,8 +1,10 @@
 //! `raffaello-map report` / `map --report DIR`: SVG figures in the manner of the thesis'
 //! chapter 3, computed from a plan (joint angles with limits, reach margins, manipulability
 //! μ1..μ3, per-leg validation errors, a top view of the room with both EE paths, the
-//! cost/constraint landscape of one leg over (x₁, x₃) — see [`landscape`]) and an `index.html`
-//! linking them with the per-leg table. The SVG is written directly (no fonts or system
+//! cost/constraint landscape of one leg over (x₁, x₃) — see [`landscape`]), the coverage of the
+//! mission by the hosting envelope and the plan (a timeline and a range × phase-angle scatter,
+//! see [`coverage`] and [`coverage_svg`]) and an `index.html` linking them with the coverage
+//! counts and the per-leg table. The SVG is written directly (no fonts or system
 //! libraries needed).
 
 use crate::cli::ReportArgs;

@@ -256,11 +256,7 @@ pub(crate) fn timeline(c: &Coverage) -> String {
         h: BAND_H,
     };
     let mut s = String::new();
-    header(
-        &mut s,
-        "Mission coverage over time",
-        &format!("{}; one colour per sample class", c.summary()),
-    );
+    header(&mut s, "Mission coverage over time", &c.summary());
     draw_bands(&mut s, &bands(c, f.x, unit), &f);
     plot_area(&mut s, &f);
     let xl = format!("mission time since {} [{name}]", c.epoch0);
@@ -454,8 +450,8 @@ pub(crate) const CELL: f64 = 5.0;
 /// The scatter's caption: what is drawn.
 fn scatter_caption(drawn: usize, samples: usize) -> String {
     format!(
-        "{samples} mission samples binned on a {CELL} px grid: one marker per class and cell, at \
-         the mean of its samples ({drawn} markers); the legend counts every sample"
+        "{samples} samples binned on {CELL} px cells: one marker per class and cell, at the \
+         mean of its samples ({drawn} markers)"
     )
 }
 
