@@ -4,8 +4,8 @@
 //! ([`note`]), so a value and its source change together.
 
 use super::{
-    robot_table, CameraModel, Facility, Lamp, LampRegion, Margins, Mockup, Robot, RobotMount, Room,
-    TargetRange,
+    beam_from_deg, robot_table, CameraModel, Facility, Lamp, LampRegion, Margins, Mockup, Robot,
+    RobotMount, Room, TargetRange,
 };
 use crate::placement::XBounds;
 
@@ -162,13 +162,12 @@ const ROOM: Room = Room {
 
 const LAMP_NOTES: &[Note] = &[
     Note::table(
-        "Assumption: lamp on a tall tripod near the north wall, 0.64 m in front of GP12_2\n\
-         (towards GP12_1), 1.775 m high, beaming south and 25 deg down (thesis sec. 2.3.3\n\
-         names azimuth and elevation as lamp parameters). A horizontal beam makes the mock-up\n\
-         pole (on the J6 axis) near-vertical at phase ~90 deg, which needs GP12_2's B axis\n\
-         beyond its +-90 deg range in one hemisphere; this pose was found by a search over\n\
-         lamp position and elevation (crates/mapper/examples/lamp_search.rs) so that every\n\
-         piece of the embedded mission is feasible.",
+        "Lamp pose chosen by `--lamp auto` (raffaello_mapper::lamp::search over [lamp_region])\n\
+         for the embedded mission at delta_L = 1/2000: a tripod 0.40 m in front of the north\n\
+         wall, 1.70 m high, beaming 1.5 deg west of south and 22.1 deg down (thesis sec. 2.3.3\n\
+         names azimuth and elevation as lamp parameters). It hosts 1657 of the mission's 2881\n\
+         samples; the hand-placed pose it replaces (1.475, -1.50, 1.775) m, due south, 25 deg\n\
+         down, hosted 1472. Another mission or scale may want another pose: run --lamp auto.",
     ),
     Note::key(
         "beam",
@@ -183,15 +182,12 @@ const LAMP_NOTES: &[Note] = &[
         "Tripod modelled as a vertical cylinder floor -> lamp.",
     ),
 ];
-/// Elevation of the lamp beam below the horizontal, degrees (negative: shining down).
-const LAMP_ELEVATION_DEG: f64 = -25.0;
-
-/// The lamp, beaming south ({G} +y) at [`LAMP_ELEVATION_DEG`].
+/// The lamp at the pose `--lamp auto` chose for the embedded mission at 1/2000 (see
+/// [`LAMP_NOTES`]): the search's values as found, not rounded.
 fn lamp() -> Lamp {
-    let elevation = LAMP_ELEVATION_DEG.to_radians();
     Lamp {
-        position_m: [1.475, -1.50, 1.775],
-        beam: [0.0, elevation.cos(), elevation.sin()],
+        position_m: [1.359375, -1.1029128086419753, 1.70428125],
+        beam: beam_from_deg(91.53061224489795, -22.12939049586777),
         body_radius_m: 0.15,
         body_length_m: 0.20,
         stand_radius_m: 0.25,
