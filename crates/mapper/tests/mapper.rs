@@ -8,6 +8,7 @@ mod constraints_geometry;
 mod constraints_motion_bounds;
 mod core_mapping;
 mod cost_aggregation;
+mod envelope_hosting;
 mod facility_lamp_region;
 mod facility_layout;
 mod facility_mount;

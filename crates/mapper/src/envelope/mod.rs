@@ -1095,3 +1095,103 @@ fn aggregate(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preprocess::{self, PreprocessSettings};
+    use crate::run::facility_at_length_scale;
+
+    /// The embedded mission's legs at the default scale, in the facility at that scale.
+    fn setup() -> (Facility, Vec<Leg>) {
+        let settings = PreprocessSettings::default();
+        let facility =
+            facility_at_length_scale(&Facility::raffaello(), settings.length_scale).unwrap();
+        let legs = preprocess::legs(crate::mission::itokawa::mission(), &settings).unwrap();
+        (facility, legs)
+    }
+
+    /// Every (leg, sample, cell) triple of a coarse sweep: every fifth leg sample, every
+    /// seventh cell.
+    fn sweep(legs: &[Leg], grid: &Grid) -> Vec<(usize, usize, usize)> {
+        let mut out = Vec::new();
+        for (l, leg) in legs.iter().enumerate() {
+            for i in (0..leg.samples.len()).step_by(5) {
+                for c in (0..grid.cells()).step_by(7) {
+                    out.push((l, i, c));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn cell_poses_are_the_commanded_poses() {
+        let (facility, legs) = setup();
+        let grid = grid(&facility, &EnvelopeSettings::default());
+        let cache = GridCache::new(&grid, &facility);
+        let cores: Vec<MapperCore<'_>> = legs
+            .iter()
+            .map(|leg| MapperCore::new(&facility, leg).unwrap())
+            .collect();
+        let mut checked = 0;
+        for (l, i, c) in sweep(&legs, &grid) {
+            let core = &cores[l];
+            let p = grid.point(c);
+            let cmd = core.commanded(&[p[0], 0.0, p[1]], i).unwrap();
+            let fast = SampleFrame::new(core, i).poses(&cache, &grid, c);
+            for (f, slow) in fast.iter().zip([cmd.t_g_c, cmd.t_g_t]) {
+                let dp = (f.translation.vector - slow.translation.vector).norm();
+                let dr = f.rotation.angle_to(&slow.rotation);
+                assert!(
+                    dp < 1e-12 && dr < 1e-12,
+                    "leg {l} sample {i} cell {c}: {dp} m, {dr} rad"
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked > 1000);
+    }
+
+    #[test]
+    fn the_reach_shell_bounds_the_reach_row_from_below() {
+        let (facility, legs) = setup();
+        let grid = grid(&facility, &EnvelopeSettings::default());
+        let cache = GridCache::new(&grid, &facility);
+        let margin = facility.margins.distance_m;
+        let cores: Vec<MapperCore<'_>> = legs
+            .iter()
+            .map(|leg| MapperCore::new(&facility, leg).unwrap())
+            .collect();
+        let (mut checked, mut tight) = (0, f64::NEG_INFINITY);
+        for (l, i, c) in sweep(&legs, &grid) {
+            let core = &cores[l];
+            let robots = core.robots();
+            let shells = robots.map(|r| ReachShell::new(&r, margin));
+            let poses = SampleFrame::new(core, i).poses(&cache, &grid, c);
+            for r in 0..2 {
+                let request = IkRequest::Continuous {
+                    branch: core.branches()[r],
+                    previous: None,
+                };
+                let Ok(sol) = ik(&robots[r], &poses[r], &request) else {
+                    continue;
+                };
+                let row = sol.reach_margin + margin;
+                let bound = shells[r].bound(&poses[r]);
+                assert!(
+                    bound <= row + 1e-12,
+                    "leg {l} sample {i} cell {c} robot {r}: bound {bound} > row {row}"
+                );
+                tight = tight.max(bound - row);
+                checked += 1;
+            }
+        }
+        assert!(checked > 2000, "{checked}");
+        // A bound far below every row would screen nothing.
+        assert!(
+            tight > -0.2,
+            "the bound is never within 0.2 m of the row: {tight}"
+        );
+    }
+}
