@@ -48,7 +48,7 @@ use crate::facility::{Facility, FacilityError, Lamp, LampRegion};
 use crate::leg::Leg;
 use crate::mission::Mission;
 use crate::preprocess;
-use crate::run::{self, MapRun, MapSettings, RunError};
+use crate::run::{self, EnvelopeRun, MapRun, MapSettings, RunError};
 
 /// Settings of [`search`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -523,28 +523,55 @@ fn search_in_pool(
     };
     let full = Full {
         mission,
-        legs: &legs,
         settings: &in_pool,
     };
-    // Full envelopes of the shortlist, best hostable first (ties: shortlist order).
-    let mut hosted: Vec<(usize, [f64; 5])> = Vec::new();
+    // The facility with its lamp at `pose`: the facility itself at its own lamp's pose (so
+    // the baseline is scored on exactly the lamp it has).
+    let at = |pose: [f64; 5]| {
+        if pose == baseline_pose {
+            facility.clone()
+        } else {
+            with_pose(facility, pose)
+        }
+    };
+    // Full envelopes of the shortlist, best hostable first (ties: shortlist order); each is
+    // kept for the map of its pose.
+    let mut hosted: Vec<(usize, [f64; 5], EnvelopeRun)> = Vec::new();
     for pose in &shortlist {
-        let f = with_pose(&scaled, *pose);
-        hosted.push((full.hostable(&f)?, *pose));
+        let run = full.envelope(&at(*pose))?;
+        hosted.push((run.envelope.hostable(), *pose, run));
         evaluations.envelopes += 1;
     }
     hosted.sort_by_key(|h| std::cmp::Reverse(h.0));
-    let mut chosen: Option<(LampScore, Facility)> = None;
-    for &(_, pose) in hosted.iter().take(search.finalists) {
-        let f = with_pose(facility, pose);
-        let s = full.score(&f)?;
+    // Maps of the finalists. A finalist hosting fewer samples than the first cannot rank
+    // before it (a plan maps hostable samples only), so it is not mapped.
+    let top = hosted.first().map_or(0, |h| h.0);
+    let mut scores: Vec<([f64; 5], LampScore)> = Vec::new();
+    for (h, pose, run) in hosted.iter().take(search.finalists) {
+        if *h < top {
+            break;
+        }
+        scores.push((*pose, full.score(&at(*pose), run.clone())?));
         evaluations.maps += 1;
-        if chosen.as_ref().is_none_or(|(c, _)| full_better(&s, c)) {
-            chosen = Some((s, f));
+    }
+    let mut chosen: Option<(LampScore, Facility)> = None;
+    for (pose, s) in &scores {
+        if chosen.as_ref().is_none_or(|(c, _)| full_better(s, c)) {
+            chosen = Some((*s, at(*pose)));
         }
     }
-    let baseline = full.score(facility)?;
-    evaluations.maps += 1;
+    // The facility's lamp: its finalist score, else a map on its shortlisted envelope, else a
+    // run of its own.
+    let baseline = match scores.iter().find(|(p, _)| *p == baseline_pose) {
+        Some((_, s)) => *s,
+        None => {
+            evaluations.maps += 1;
+            match hosted.iter().find(|h| h.1 == baseline_pose) {
+                Some((_, _, run)) => full.score(facility, run.clone())?,
+                None => full.score(facility, full.envelope(facility)?)?,
+            }
+        }
+    };
     let (chosen, facility) = match chosen {
         // The facility's lamp, inside the region, ranks before every finalist.
         Some((c, _)) if baseline_in_region && full_better(&baseline, &c) => {
@@ -568,28 +595,27 @@ fn full_better(a: &LampScore, b: &LampScore) -> bool {
         || ((a.hostable, a.mapped) == (b.hostable, b.mapped) && a.cost < b.cost)
 }
 
-/// The full evaluations: the whole legs, the run's settings.
+/// The full evaluations: the run's settings on the whole mission.
 struct Full<'a> {
     mission: &'a Mission,
-    legs: &'a [Leg],
     settings: &'a MapSettings,
 }
 
 impl Full<'_> {
-    /// Hostable mission samples of the full envelope in `scaled` (at the run's scale).
-    fn hostable(&self, scaled: &Facility) -> Result<usize, LampSearchError> {
-        scaled.validate()?;
-        let es = EnvelopeSettings {
-            threads: None,
-            collision: self.settings.solve.collision,
-            ..self.settings.envelope
-        };
-        Ok(envelope::envelope(self.mission, self.legs, scaled, &es)?.hostable())
+    /// The full envelope of `facility` (its mock-up at any scale: [`run::envelope`] takes the
+    /// run's).
+    fn envelope(&self, facility: &Facility) -> Result<EnvelopeRun, LampSearchError> {
+        facility.validate()?;
+        Ok(run::envelope(self.mission, facility, self.settings)?)
     }
 
-    /// The map of `facility` (its mock-up at any scale: [`run::map`] takes the run's).
-    fn score(&self, facility: &Facility) -> Result<LampScore, LampSearchError> {
-        let run: MapRun = run::map(self.mission, facility, self.settings, None)?;
+    /// The map of `facility` on its envelope `hosted`.
+    fn score(
+        &self,
+        facility: &Facility,
+        hosted: EnvelopeRun,
+    ) -> Result<LampScore, LampSearchError> {
+        let run: MapRun = run::map_hosted(self.mission, self.settings, hosted, None)?;
         let c = run.coverage();
         let cost = run
             .pieces
