@@ -59,7 +59,9 @@ pub struct LampSearchSettings {
     /// Envelope grid of the cheap stage (default 12 × 4 cells, no refinement).
     pub coarse: EnvelopeSettings,
     /// Halton points of the start design besides the centre and the facility's lamp
-    /// (default 40).
+    /// (default 120: the hosted share is multimodal in the pose; with 40, a 12-hour orbit the
+    /// facility's lamp cannot host at all was left with nothing hostable, with 120 the search
+    /// hosts 34 of its 73 samples where the best of a 243-pose grid hosts 8).
     pub starts: usize,
     /// Starts the pattern search runs from (default 2).
     pub seeds: usize,
@@ -84,7 +86,7 @@ impl Default for LampSearchSettings {
                 block: 16,
                 ..EnvelopeSettings::default()
             },
-            starts: 40,
+            starts: 120,
             seeds: 2,
             step: 0.25,
             min_step: 1.0 / 64.0,

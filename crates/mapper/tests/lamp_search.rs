@@ -151,3 +151,68 @@ fn no_region_and_bad_settings_are_errors() {
     let e = search(&m, &Facility::raffaello(), &settings(1), &bad).unwrap_err();
     assert!(matches!(e, LampSearchError::Settings(_)), "{e}");
 }
+
+/// The region on a grid: 3 values of each of its 5 ranges (at 1/6, 1/2 and 5/6), 243 poses.
+fn region_grid(f: &Facility) -> Vec<Facility> {
+    let r: LampRegion = f.lamp_region.unwrap();
+    let at =
+        |range: [f64; 2], k: usize| range[0] + (range[1] - range[0]) * (2 * k + 1) as f64 / 6.0;
+    let mut out = Vec::new();
+    for i in 0..243 {
+        let k = [i % 3, i / 3 % 3, i / 9 % 3, i / 27 % 3, i / 81];
+        let mut g = f.clone();
+        g.lamp = f.lamp.with_pose(
+            [at(r.x_m, k[0]), at(r.y_m, k[1]), at(r.height_m, k[2])],
+            at(r.azimuth_deg, k[3]),
+            at(r.elevation_deg, k[4]),
+        );
+        out.push(g);
+    }
+    out
+}
+
+#[test]
+fn the_choice_hosts_at_least_as_much_as_the_best_pose_of_a_grid_over_the_region() {
+    // A mission the embedded lamp cannot host at all, where the region's poses host from
+    // nothing to about half: the lamp pose is all that matters.
+    let m = Spec {
+        motion: Motion::Orbit {
+            radius_m: 2400.0,
+            inclination_deg: 60.0,
+        },
+        phase_deg: 60.0,
+        duration_s: 12.0 * 3600.0,
+        step_s: 600.0,
+    }
+    .mission();
+    let f = Facility::raffaello();
+    let s = settings(2);
+    let choice = search(&m, &f, &s, &LampSearchSettings::default()).unwrap();
+    let mut best = (0, None);
+    for g in region_grid(&f) {
+        let Ok(e) = run::envelope(&m, &g, &s) else {
+            continue;
+        };
+        if e.envelope.hostable() > best.0 {
+            best = (e.envelope.hostable(), Some(g.lamp));
+        }
+    }
+    eprintln!(
+        "search: {} of {} hostable (baseline {}); best of the 243-pose grid: {} at {:?}",
+        choice.chosen.hostable,
+        m.samples.len(),
+        choice.baseline.hostable,
+        best.0,
+        best.1
+    );
+    assert!(
+        best.0 > 0,
+        "the grid hosts nothing: the comparison proves nothing"
+    );
+    assert!(
+        choice.chosen.hostable >= best.0,
+        "the search ({}) hosts less than a grid pose ({})",
+        choice.chosen.hostable,
+        best.0
+    );
+}
