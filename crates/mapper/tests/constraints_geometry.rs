@@ -400,14 +400,10 @@ fn screened_checks_find_exactly_the_unscreened_violations() {
 /// (q, q̇) of both robots at one sample.
 type State = [JointState; 2];
 
-/// A converged leg piece of the embedded mission: robots, constraints, sample spacing, states.
+/// A converged leg piece of the fixture mission (reachable whole, [`crate::fixtures`]):
+/// robots, constraints, sample spacing, states.
 fn solved_piece() -> ([Gp12; 2], Constraints, f64, Vec<State>) {
-    let f = Facility::raffaello();
-    let legs = raffaello_mapper::preprocess::legs(
-        raffaello_mapper::mission::itokawa::mission(),
-        &raffaello_mapper::preprocess::PreprocessSettings::default(),
-    )
-    .unwrap();
+    let (f, legs) = crate::fixtures::setup();
     let mut leg = legs[1].clone();
     leg.samples.truncate(80);
     let s = raffaello_mapper::optimise::legs::SolveSettings::default();

@@ -48,8 +48,10 @@ fn the_embedded_region_holds_the_embedded_lamp_and_round_trips() {
     let f = Facility::raffaello();
     let r = region();
     assert!(r.contains(&f.lamp));
-    assert!((f.lamp.azimuth_deg() - 90.0).abs() < 1e-12);
-    assert!((f.lamp.elevation_deg() + 25.0).abs() < 1e-12);
+    // The pose `--lamp auto` chose for the embedded mission (facility/raffaello.rs), read
+    // back from the beam.
+    assert!((f.lamp.azimuth_deg() - 91.53061224489795).abs() < 1e-9);
+    assert!((f.lamp.elevation_deg() + 22.12939049586777).abs() < 1e-9);
     let text = f.to_toml();
     assert!(text.contains("\n[lamp_region]\n"), "{text}");
     let back = Facility::from_toml_str(&text, "f.toml").unwrap();
@@ -64,7 +66,8 @@ fn the_embedded_region_holds_the_embedded_lamp_and_round_trips() {
     assert_eq!(Facility::from_toml_str(&g.to_toml(), "g").unwrap(), g);
     g.lamp_region = None;
     let text = g.to_toml();
-    assert!(!text.contains("lamp_region"));
+    // No table (the lamp's note may still name `[lamp_region]`, where its pose came from).
+    assert!(!text.contains("\n[lamp_region]\n"), "{text}");
     assert_eq!(
         Facility::from_toml_str(&text, "g").unwrap().lamp_region,
         None

@@ -100,9 +100,15 @@ fn missing_and_mistyped_keys() {
 #[test]
 fn invalid_values_are_named() {
     let text = Facility::raffaello().to_toml();
+    // The lamp's beam as printed, and one not of unit length.
+    let beam = text
+        .lines()
+        .find(|l| l.starts_with("beam = ["))
+        .expect("the lamp's beam in the default TOML")
+        .to_string();
     let cases = [
         (
-            "beam = [0.0, 0.9063077870366499, -0.42261826174069944]",
+            beam.as_str(),
             "beam = [0.0, 1.0, -0.42261826174069944]",
             "lamp.beam",
             "beam",

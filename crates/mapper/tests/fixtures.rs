@@ -2,9 +2,12 @@
 //! leg solver that need every sample of a leg reachable.
 //!
 //! The embedded mission goes once round the target and crosses phase angles no lamp pose
-//! hosts; these tests check the machinery, not the coverage, so they run on the embedded
-//! scenario steered to the morning side (phase angle about 60–130°, the embedded mission until
-//! issue 12) at δ_L = 1/3000, where both robots reach every leg.
+//! hosts; these tests check the machinery, not the coverage, so they run on the scenario the
+//! tool mapped whole until issue 12: the embedded mission steered to the morning side (phase
+//! angle about 60–130°) at δ_L = 1/3000, with the lamp where it stood then ([`HAND_PLACED_LAMP`];
+//! the embedded facility's lamp is now the pose `--lamp auto` chose for the embedded mission at
+//! 1/2000). There both robots reach every leg. The fixture is that earlier state as it was, not
+//! values chosen for these tests.
 
 use std::sync::OnceLock;
 
@@ -25,17 +28,30 @@ pub(crate) const MORNING_WAYPOINTS: [(f64, f64, f64); 5] = [
 /// The length scale of the fixture.
 pub(crate) const DELTA_L: f64 = 1.0 / 3000.0;
 
+/// The embedded facility's lamp until issue 12, placed by hand: aperture at (1.475, −1.50,
+/// 1.775) m, beaming due south (azimuth 90°) and 25° down; (position, azimuth, elevation).
+pub(crate) const HAND_PLACED_LAMP: ([f64; 3], f64, f64) = ([1.475, -1.50, 1.775], 90.0, -25.0);
+
+/// `f` with the lamp at [`HAND_PLACED_LAMP`] (its body and stand as they are).
+pub(crate) fn with_hand_placed_lamp(mut f: Facility) -> Facility {
+    let (position, azimuth, elevation) = HAND_PLACED_LAMP;
+    f.lamp = f.lamp.with_pose(position, azimuth, elevation);
+    f
+}
+
 /// The morning-side mission (built once).
 pub(crate) fn morning_mission() -> &'static Mission {
     static M: OnceLock<Mission> = OnceLock::new();
     M.get_or_init(|| itokawa::with_waypoints(&MORNING_WAYPOINTS))
 }
 
-/// The embedded facility with the mock-up at [`DELTA_L`].
+/// The embedded facility with the lamp at [`HAND_PLACED_LAMP`] and the mock-up at
+/// [`DELTA_L`].
 pub(crate) fn facility() -> Facility {
-    let mut f = Facility::raffaello();
+    let mut f = with_hand_placed_lamp(Facility::raffaello());
     f.mockup.delta_l = DELTA_L;
-    f.validate().expect("the embedded facility at 1/3000");
+    f.validate()
+        .expect("the embedded facility at 1/3000 with the hand-placed lamp");
     f
 }
 

@@ -72,7 +72,9 @@ fn dense_violations(facility: &Facility, o: &legs::LegOutcome, rate: f64) -> (us
 fn accepted_pieces_of_a_sparse_mission_hold_between_samples() {
     let mission = load("practice_inclined");
     let delta_l = 1.0 / 2000.0;
-    let mut facility = Facility::raffaello();
+    // The lamp where these legs' optima were found on the J5 floor margin (the embedded
+    // facility's until issue 12); the chosen lamp moves them off it.
+    let mut facility = crate::fixtures::with_hand_placed_lamp(Facility::raffaello());
     facility.mockup.delta_l = delta_l;
     let pre = PreprocessSettings {
         length_scale: delta_l,
