@@ -25,7 +25,8 @@ fn main() -> ExitCode {
     }
 }
 
-/// Maps, verifies at 250 Hz and writes the plan; `Ok(false)` when a piece was left out.
+/// Maps, verifies at 250 Hz and writes the plan; `Ok(false)` when a hostable piece was left
+/// out (pieces no placement hosts are counted, not a failure).
 fn map_to(out: &std::path::Path) -> Result<bool, Box<dyn std::error::Error>> {
     let facility = Facility::raffaello();
     let settings = MapSettings::for_facility(&facility);
@@ -46,13 +47,21 @@ fn map_to(out: &std::path::Path) -> Result<bool, Box<dyn std::error::Error>> {
         report.states,
         out.display()
     );
-    for p in run.left_out() {
+    let not_hostable = run.left_out().filter(|p| p.not_hostable()).count();
+    if not_hostable > 0 {
+        println!(
+            "left out as not hostable: {not_hostable} pieces ({} mission samples hostable)",
+            c.hostable
+        );
+    }
+    let mut complete = true;
+    for p in run.left_out().filter(|p| !p.not_hostable()) {
         println!(
             "left out: piece {} ({})",
             p.outcome.label,
             p.left_out.as_deref().unwrap_or("")
         );
+        complete = false;
     }
-    let complete = run.left_out().next().is_none();
     Ok(complete)
 }

@@ -153,6 +153,14 @@ impl Piece {
     pub fn in_plan(&self) -> bool {
         self.left_out.is_none()
     }
+
+    /// Whether the piece is left out unsolved because the hosting envelope says no placement
+    /// hosts its samples ([`LegStatus::NotHostable`]), rather than failing as a hostable
+    /// piece: the first is what the room cannot do (the coverage counts it), the second what
+    /// the run did not achieve.
+    pub fn not_hostable(&self) -> bool {
+        !self.in_plan() && matches!(self.outcome.status, LegStatus::NotHostable(_))
+    }
 }
 
 /// How much of the mission the plan holds.
@@ -477,8 +485,14 @@ fn plan_input(
         let o = &piece.outcome;
         match &piece.left_out {
             Some(reason) => {
-                // Thesis sec. 2.3.3: a piece still infeasible after the slicer is skipped.
-                tracing::warn!("leg {}: {reason}, left out of the plan", o.label);
+                // Thesis sec. 2.3.3: a piece still infeasible after the slicer is skipped. A
+                // piece no placement hosts was never solved: the envelope said so before the
+                // run (its samples are in the coverage), so it is no warning, one per piece.
+                if matches!(o.status, LegStatus::NotHostable(_)) {
+                    tracing::debug!("leg {}: {reason}, left out of the plan", o.label);
+                } else {
+                    tracing::warn!("leg {}: {reason}, left out of the plan", o.label);
+                }
                 skipped.push(SkippedPiece {
                     label: o.label.clone(),
                     mission_range: [o.leg.mission_range.0, o.leg.mission_range.1],
