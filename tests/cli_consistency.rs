@@ -5,8 +5,9 @@ use crate::util::{run, run_in, run_in_env};
 use raffaello_mapper::facility::Facility;
 
 /// Every subcommand, in the order of `--help`.
-const SUBCOMMANDS: [&str; 10] = [
+const SUBCOMMANDS: [&str; 11] = [
     "map",
+    "envelope",
     "verify",
     "inspect",
     "facility",

@@ -138,8 +138,11 @@ fn envelope_and_map_count_the_same_hostable_samples() {
         ],
         "",
     );
-    assert!(r.code <= 1, "{}", r.stderr);
     let m = json(&r.stdout);
+    // Exit 1 only for hostable pieces left out (`skipped`); those not hostable are no failure.
+    let skipped = m["skipped"].as_array().unwrap();
+    assert_eq!(r.code, i32::from(!skipped.is_empty()), "{}", r.stderr);
+    assert_eq!(m["ok"], skipped.is_empty());
     assert_eq!(m["coverage"]["mission_samples"], v["mission_samples"]);
     assert_eq!(m["coverage"]["hostable"], v["hostable"]);
     assert!(
@@ -262,7 +265,14 @@ fn length_scale_auto_from_a_list_picks_the_largest_passing_entry_and_the_plan_re
         ],
         "",
     );
-    assert!(r.code <= 1, "{}", r.stderr);
+    // Exit 1 exactly when a hostable piece was left out (each then has its own line).
+    assert_eq!(
+        r.code,
+        i32::from(r.stdout.contains("\nleft out: piece ")),
+        "{}\n{}",
+        r.stdout,
+        r.stderr
+    );
     assert!(
         r.stdout.contains("chosen by --length-scale auto"),
         "{}",
@@ -409,8 +419,9 @@ fn lamp_auto_prints_uses_records_and_writes_the_chosen_lamp() {
         ],
         "",
     );
-    assert!(r.code <= 1, "{}", r.stderr);
     let v = json(&r.stdout);
+    let skipped = v["skipped"].as_array().unwrap();
+    assert_eq!(r.code, i32::from(!skipped.is_empty()), "{}", r.stderr);
     let lamp = &v["lamp"];
     let (chosen, baseline) = (&lamp["chosen"], &lamp["baseline"]);
     assert_eq!(lamp["facility_file"], "lamp.toml");

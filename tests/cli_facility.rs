@@ -22,7 +22,20 @@ fn a_refused_facility_exits_2_naming_the_key_and_writes_no_plan() {
     let room = text.find("[room]").unwrap();
     let third = format!("{}{}{}", &text[..room], &text[second..room], &text[room..]);
     let base2 = "base_xyz_m = [2.1118, -0.171, 0.0132]";
-    let lamp = "position_m = [1.475, -1.5, 1.775]";
+    // The lamp's position and the mock-up's scale as printed (the first of each key).
+    let line = |key: &str| -> String {
+        text.lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("{key} in the default TOML"))
+            .to_string()
+    };
+    let lamp = line("position_m = [");
+    let lamp = lamp.as_str();
+    let delta_l = line("delta_l = ");
+    assert_eq!(
+        delta_l, "delta_l = 0.0005",
+        "the embedded mock-up at 1/2000"
+    );
     let cases = [
         (third, "robots[2]", "exactly two [[robots]]"),
         (
@@ -46,7 +59,7 @@ fn a_refused_facility_exits_2_naming_the_key_and_writes_no_plan() {
             "west wall",
         ),
         (
-            replace_once(&text, "delta_l = 0.0003333333333333333", "delta_l = 0.0005"),
+            replace_once(&text, &delta_l, "delta_l = 0.00075"),
             "mockup.face_a_xyz_m",
             "inside its support",
         ),

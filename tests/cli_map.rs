@@ -7,8 +7,8 @@ use raffaello_mapper::optimise::legs::LegStatus;
 use raffaello_mapper::plan;
 use std::sync::OnceLock;
 
-/// A map run succeeded: exit 0, every leg piece in the plan (the embedded mission is feasible
-/// in the embedded facility).
+/// A map run succeeded: exit 0, every hostable leg piece in the plan (the embedded mission
+/// crosses phase angles no placement hosts: those pieces are left out, not a failure).
 fn assert_mapped(r: &crate::util::Run) {
     assert_eq!(
         r.code, 0,
@@ -93,12 +93,58 @@ fn the_library_alone_writes_the_command_lines_plan() {
         "the library's plan differs from raffaello-map's"
     );
     let c = run.coverage();
-    assert_eq!((c.mapped, c.mission_samples), (2881, 2881));
-    assert_eq!(run.left_out().count(), 0);
+    assert_eq!(c.mission_samples, 2881);
+    assert_eq!(c.hostable, run.envelope.hostable());
+    // The plan holds every hostable piece: what is left out, no placement hosts (the
+    // embedded mission goes once round the target), and the plan maps >= 95 % of the
+    // hostable samples (issue 12's target).
+    assert!(run.left_out().count() > 0);
+    for p in run.left_out() {
+        assert!(p.not_hostable(), "{}: {:?}", p.outcome.label, p.left_out);
+        assert!(
+            p.outcome.eval.samples.is_empty(),
+            "{} was solved",
+            p.outcome.label
+        );
+    }
+    assert!(
+        c.mapped <= c.hostable && c.mapped as f64 >= 0.95 * c.hostable as f64,
+        "{c:?}"
+    );
     let r =
         raffaello_mapper::verify::verify_plan(&plan::read(&library).unwrap(), &run.facility, 250.0)
             .unwrap();
     assert!(r.violations.is_empty());
+}
+
+#[test]
+fn pieces_not_hostable_are_one_line_not_one_per_piece() {
+    let (_, _, stdout) = default_run();
+    let lines: Vec<&str> = stdout.lines().collect();
+    // The table keeps a row per piece; the pieces no placement hosts are said once.
+    let rows = lines
+        .iter()
+        .filter(|l| l.contains(" not_hostable: "))
+        .count();
+    assert!(rows > 0, "{stdout}");
+    let summary: Vec<&&str> = lines
+        .iter()
+        .filter(|l| l.starts_with("left out as not hostable: "))
+        .collect();
+    assert_eq!(summary.len(), 1, "{stdout}");
+    let s = summary[0];
+    assert!(
+        s.starts_with(&format!("left out as not hostable: {rows} pieces, ")),
+        "{s}"
+    );
+    assert!(s.contains(" mission samples ("), "{s}");
+    assert!(s.contains("raffaello-map envelope"), "{s}");
+    // No per-piece line: every hostable piece is in the plan.
+    assert!(!stdout.contains("left out: piece"), "{stdout}");
+    // The summary comes before the total, which counts what was mapped.
+    let total = lines.iter().position(|l| l.starts_with("total: ")).unwrap();
+    let at = lines.iter().position(|l| l == s).unwrap();
+    assert!(at < total);
 }
 
 #[test]
@@ -130,10 +176,58 @@ fn json_summary_and_report() {
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["violations"], 0);
     assert_eq!(v["plan"], "p.mcap");
+    // Every hostable piece is in the plan: nothing skipped, ok, exit 0 (assert_mapped); the
+    // pieces no placement hosts are counted in `not_hostable`, each still a row of `legs`.
     let skipped = v["skipped"].as_array().unwrap();
-    assert_eq!(v["ok"], skipped.is_empty());
-    assert_eq!(r.code, if skipped.is_empty() { 0 } else { 1 });
-    assert!(!v["legs"].as_array().unwrap().is_empty());
+    assert!(skipped.is_empty(), "{skipped:?}");
+    assert_eq!(v["ok"], true);
+    let legs = v["legs"].as_array().unwrap();
+    assert!(!legs.is_empty());
+    let not_hostable: Vec<_> = legs
+        .iter()
+        .filter(|l| l["status"].as_str().unwrap().starts_with("not_hostable"))
+        .collect();
+    assert!(!not_hostable.is_empty());
+    for l in &not_hostable {
+        assert_eq!(l["in_plan"], false, "{l}");
+        assert!(l["left_out"]
+            .as_str()
+            .unwrap()
+            .contains("no placement hosts"));
+    }
+    let nh = &v["not_hostable"];
+    assert_eq!(nh["pieces"], not_hostable.len());
+    // Every other piece is in the plan.
+    assert!(legs
+        .iter()
+        .filter(|l| !l["status"].as_str().unwrap().starts_with("not_hostable"))
+        .all(|l| l["in_plan"] == true));
+    // Their samples are the envelope's unhostable ones: the same count and families as
+    // `envelope --json` (mission samples in no leg, family `no_leg`, are in no piece).
+    let e = run_in(dir.path(), &["envelope", "--json"], "");
+    assert_eq!(e.code, 0, "{}", e.stderr);
+    let e: serde_json::Value = serde_json::from_str(&e.stdout).unwrap();
+    let families = |b: &serde_json::Value| -> Vec<(String, u64)> {
+        b.as_array()
+            .unwrap()
+            .iter()
+            .map(|f| {
+                (
+                    f["family"].as_str().unwrap().to_string(),
+                    f["samples"].as_u64().unwrap(),
+                )
+            })
+            .filter(|(f, _)| f != "no_leg")
+            .collect()
+    };
+    let want = families(&e["bindings"]);
+    assert_eq!(families(&nh["bindings"]), want);
+    let unhostable: u64 = want.iter().map(|(_, n)| n).sum();
+    assert_eq!(nh["mission_samples"], unhostable);
+    assert!(unhostable > 0);
+    let c = &v["coverage"];
+    assert_eq!(c["hostable"], e["hostable"]);
+    assert!(c["mission_samples"].as_u64().unwrap() - c["hostable"].as_u64().unwrap() >= unhostable);
     for f in [
         "index.html",
         "joints_gp12_1.svg",

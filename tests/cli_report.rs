@@ -245,8 +245,11 @@ fn brute_force_grids_never_beat_the_sqp_optimum() {
     );
     assert_eq!(s["best_feasible"]["cost"].as_f64().unwrap(), best);
     assert_eq!(s["feasible_cells"].as_u64().unwrap() as usize, feasible);
-    // The refined grid around the optimum: a sharper check, and it comes at least as close to
-    // the optimum's cost as the coarse grid.
+    // The refined grid around the optimum: a sharper check, and it resolves the feasible
+    // region next to the optimum with more nodes than the whole coarse grid has, the best of
+    // them close to the optimum's cost. (Its nodes are not the coarse grid's: a coarse node
+    // inside the window can fall between zoom nodes on a thin feasible wedge and cost less
+    // than every zoom node, so the zoom's best is not compared with the coarse best.)
     let zoom = grid_rows(&rep.join("landscape_zoom.csv"));
     assert_eq!(zoom.len(), 36 * 21);
     let zbest = best_feasible(&zoom);
@@ -255,7 +258,15 @@ fn brute_force_grids_never_beat_the_sqp_optimum() {
         zbest >= f_opt - REL_TOL * f_opt.abs(),
         "zoom node cost {zbest} < SQP optimum {f_opt}"
     );
-    assert!(zbest <= best, "{zbest} > {best}");
+    let zoom_feasible = zoom.iter().filter(|r| r[3] <= 0.0).count();
+    assert!(
+        zoom_feasible > feasible,
+        "{zoom_feasible} feasible zoom nodes, {feasible} coarse"
+    );
+    assert!(
+        zbest - f_opt <= 5e-3 * f_opt.abs(),
+        "zoom best {zbest}, optimum {f_opt}"
+    );
     assert_eq!(s["zoom"]["best_feasible"]["cost"].as_f64().unwrap(), zbest);
 }
 

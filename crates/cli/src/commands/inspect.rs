@@ -4,7 +4,10 @@
 use crate::cli::InspectArgs;
 use crate::Outcome;
 use anyhow::Context;
+use raffaello_mapper::envelope::Binding;
+use raffaello_mapper::optimise::legs::LegStatus;
 use raffaello_mapper::plan;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// Run the command.
 pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
@@ -63,7 +66,37 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
         "  certified    at {} Hz between samples",
         r.solve.certify.rate_hz
     )?;
-    for sk in &r.skipped {
+    // Pieces no placement hosts: one line, by binding family (the envelope lists the ranges).
+    let not_hostable: Vec<_> = r
+        .skipped
+        .iter()
+        .filter_map(|sk| match sk.status {
+            LegStatus::NotHostable(b) => Some((b, sk)),
+            _ => None,
+        })
+        .collect();
+    if !not_hostable.is_empty() {
+        let mut families: BTreeMap<Binding, usize> = BTreeMap::new();
+        let mut samples = BTreeSet::new();
+        for (b, sk) in &not_hostable {
+            *families.entry(*b).or_default() += 1;
+            samples.extend(sk.mission_range[0]..=sk.mission_range[1]);
+        }
+        let mut families: Vec<(Binding, usize)> = families.into_iter().collect();
+        families.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        crate::outln!(
+            "  not hostable {} pieces left out unsolved, spanning {} mission samples (pieces by \
+             binding family: {}); `raffaello-map envelope` lists the time ranges",
+            not_hostable.len(),
+            samples.len(),
+            crate::hosting::bindings_str(&families)
+        )?;
+    }
+    for sk in r
+        .skipped
+        .iter()
+        .filter(|sk| !matches!(sk.status, LegStatus::NotHostable(_)))
+    {
         crate::outln!(
             "  left out     piece {} (mission samples {}-{}): {}",
             sk.label,

@@ -1,8 +1,12 @@
 //! `raffaello-map [map]`: mission → legs (pre-processing) → per-leg SQP (rayon) → validation →
 //! plan (MCAP) → verification of the encoded bytes → atomic write.
 //!
-//! Leg pieces that stay infeasible after the slicer are skipped (thesis sec. 2.3.3): they are
-//! reported (table, `--json`, the run metadata `legs.skipped`) and left out of the plan, and the
+//! Pieces whose samples no placement hosts (the envelope's verdict, `LegStatus::NotHostable`)
+//! are left out unsolved and reported as one summary line (count, mission samples, binding
+//! families); they are not a failure of the run: a plan that maps every hostable piece exits 0,
+//! and the coverage says what was mapped. Hostable pieces that stay infeasible after the slicer
+//! (thesis sec. 2.3.3), fail certification or stop at a limit are skipped: reported one by one
+//! (table, `--json` `skipped`, the run metadata `legs.skipped`) and left out of the plan, and the
 //! command exits 1 naming them. A piece whose SQP stalled at a point feasible on every original
 //! sample (trust region collapsed before the KKT test was met, typically at a kink of a
 //! distance constraint) is kept: the robots can fly it, only its optimality is unproven; the
@@ -17,12 +21,14 @@ use crate::config::MapConfig;
 use crate::hosting::{self, Hosted};
 use crate::run::{solve_with_progress, status_str};
 use crate::Outcome;
+use raffaello_mapper::envelope::Binding;
 use raffaello_mapper::facility::Facility;
 use raffaello_mapper::leg::Hemisphere;
 use raffaello_mapper::mission::Mission;
 use raffaello_mapper::plan;
 use raffaello_mapper::run::MapRun;
 use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -155,11 +161,76 @@ fn left_out_line(r: &LegRow) -> Option<String> {
     ))
 }
 
+/// The pieces left out as not hostable, summed up: what the one `left out as not hostable`
+/// line and `--json` `not_hostable` say.
+#[derive(Debug, Default)]
+struct NotHostable {
+    /// Pieces left out as not hostable.
+    pieces: usize,
+    /// Mission samples in them that no placement hosts in any leg (a sample of a hemisphere
+    /// overlap hostable in the other leg is not counted).
+    mission_samples: usize,
+    /// How many of those samples each constraint family binds, most first.
+    bindings: Vec<(Binding, usize)>,
+}
+
+impl NotHostable {
+    fn of(run: &MapRun) -> NotHostable {
+        let mut pieces = 0;
+        let mut samples = BTreeSet::new();
+        for p in run.pieces.iter().filter(|p| p.not_hostable()) {
+            pieces += 1;
+            samples.extend(p.outcome.leg.samples.iter().map(|s| s.mission_index));
+        }
+        let mut counts: BTreeMap<Binding, usize> = BTreeMap::new();
+        let mut mission_samples = 0;
+        for m in samples.iter().filter_map(|&i| run.envelope.mission.get(i)) {
+            if !m.hostable {
+                mission_samples += 1;
+                *counts.entry(m.binding).or_default() += 1;
+            }
+        }
+        let mut bindings: Vec<(Binding, usize)> = counts.into_iter().collect();
+        // Most first; ties in the families' fixed order (as `envelope` lists them).
+        bindings.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        NotHostable {
+            pieces,
+            mission_samples,
+            bindings,
+        }
+    }
+
+    /// The one line of the table (`None` when no piece is left out as not hostable).
+    fn line(&self) -> Option<String> {
+        (self.pieces > 0).then(|| {
+            format!(
+                "left out as not hostable: {} piece{}, {} mission samples ({}); `raffaello-map \
+                 envelope` lists their time ranges",
+                self.pieces,
+                if self.pieces == 1 { "" } else { "s" },
+                self.mission_samples,
+                hosting::bindings_str(&self.bindings)
+            )
+        })
+    }
+
+    fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "pieces": self.pieces,
+            "mission_samples": self.mission_samples,
+            "bindings": hosting::bindings_json(&self.bindings),
+        })
+    }
+}
+
 /// What a run made of its plan: what `--json`, the table and the exit message report.
 struct Summary<'a> {
     args: &'a MapArgs,
     rows: Vec<LegRow>,
+    /// Hostable pieces left out (failed), one line each.
     bad_legs: Vec<String>,
+    /// Pieces left out as not hostable, summed up.
+    not_hostable: NotHostable,
     report: VerifyReport,
     bytes: usize,
     /// Samples in the plan.
@@ -168,7 +239,7 @@ struct Summary<'a> {
     coverage: raffaello_mapper::run::Coverage,
     /// The file written, if any.
     written: Option<PathBuf>,
-    /// Every piece verified and in the plan.
+    /// The plan verified and holds every piece but those not hostable.
     ok: bool,
     /// Pieces solved.
     pieces: usize,
@@ -187,8 +258,10 @@ impl Summary<'_> {
     fn total(&self, elapsed_s: f64) -> String {
         let c = &self.coverage;
         format!(
-            "{} legs, {} samples (of {} mission samples {} hostable, {:.1} %; mapped {}, {:.1} % \
-             of the hostable), {} states verified at {} Hz, {} violations, {} bytes{}, {:.2} s",
+            "{} legs in the plan of {} pieces, {} samples (of {} mission samples {} \
+             hostable, {:.1} %; mapped {}, {:.1} % of the hostable), {} states \
+             verified at {} Hz, {} violations, {} bytes{}, {:.2} s",
+            self.rows.iter().filter(|r| r.in_plan).count(),
             self.rows.len(),
             self.samples,
             c.mission_samples,
@@ -217,6 +290,7 @@ impl Summary<'_> {
                 "verified_states": self.report.states,
                 "violations": self.report.violations.len(),
                 "skipped": self.bad_legs,
+                "not_hostable": self.not_hostable.json(),
                 "coverage": {
                     "mission_samples": self.coverage.mission_samples,
                     "hostable": self.coverage.hostable,
@@ -232,6 +306,9 @@ impl Summary<'_> {
             crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
         } else if !self.args.quiet {
             print_table(&self.rows)?;
+            if let Some(line) = self.not_hostable.line() {
+                crate::outln!("{line}")?;
+            }
             for b in &self.bad_legs {
                 crate::outln!("left out: piece {b}")?;
             }
@@ -244,10 +321,11 @@ impl Summary<'_> {
     fn failure(&self) -> String {
         let mut why = Vec::new();
         if !self.bad_legs.is_empty() {
+            let hostable_pieces = self.pieces - self.not_hostable.pieces;
             why.push(format!(
-                "{} of {} leg pieces left out of the plan: {}",
+                "{} of {} hostable leg pieces left out of the plan: {}",
                 self.bad_legs.len(),
-                self.pieces,
+                hostable_pieces,
                 self.bad_legs.join(", ")
             ));
         }
@@ -340,9 +418,16 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     );
     phases.done("verify");
     let rows = rows(&run, &config.mission);
-    let bad_legs: Vec<String> = rows.iter().filter_map(left_out_line).collect();
+    let bad_legs: Vec<String> = rows
+        .iter()
+        .zip(&run.pieces)
+        .filter(|(_, p)| !p.not_hostable())
+        .filter_map(|(r, _)| left_out_line(r))
+        .collect();
+    let not_hostable = NotHostable::of(&run);
     // The plan holds the converged and feasible-stalled pieces; it is written when they all
-    // verify. Skipped (infeasible) pieces make the exit code 1 but do not stop the rest of the plan.
+    // verify. Skipped hostable pieces make the exit code 1 but do not stop the rest of the
+    // plan; pieces not hostable change neither.
     let verified = report.violations.is_empty() && !run.plan.legs.is_empty();
     let files = &config.files;
     let written = if verified {
@@ -380,6 +465,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         empty: run.plan.legs.is_empty(),
         rows,
         bad_legs,
+        not_hostable,
         report,
         coverage,
         written,
