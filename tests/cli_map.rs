@@ -75,6 +75,21 @@ fn default_run_writes_a_plan_that_verifies() {
     assert_eq!(i.code, 0, "{}", i.stderr);
     assert!(i.stdout.contains("/gp12_1/joint_states"));
     assert!(i.stdout.contains("converged"));
+    // The pieces no placement hosts: one line, as many as the plan's run record lists.
+    let not_hostable: Vec<&str> = i
+        .stdout
+        .lines()
+        .filter(|l| l.starts_with("  not hostable "))
+        .collect();
+    assert_eq!(not_hostable.len(), 1, "{}", i.stdout);
+    let n = p.record.skipped.len();
+    assert!(n > 0);
+    assert!(
+        not_hostable[0].starts_with(&format!("  not hostable {n} pieces left out unsolved")),
+        "{}",
+        not_hostable[0]
+    );
+    assert!(!i.stdout.contains("  left out "), "{}", i.stdout);
 }
 
 #[test]
