@@ -410,7 +410,45 @@ impl<'a> MapperCore<'a> {
                 target_g: p_t,
             });
         }
+        for robot in Robot::BOTH {
+            centre_wrist_turns(out, robot.index(), &self.robots[robot.index()].limits);
+        }
         Ok(())
+    }
+}
+
+/// Moves robot `r`'s R and T axes (joints 4 and 6) by the whole number of turns that centres
+/// their path over the leg within `limits`. The first sample's IK picks a turn without
+/// knowing where the leg goes, and [`keep_turn`] follows it; a wrist that winds one way over
+/// the leg (the mock-up following the target's spin) may then run out of range on one side
+/// with turns to spare on the other. A whole turn changes no pose, rate or point; the shift
+/// is the one with the most slack at the path's extremes, none when the current turn has as
+/// much, so legs that fit keep their joints.
+fn centre_wrist_turns(out: &mut LegEval, r: usize, limits: &gp12_kin::Limits) {
+    use core::f64::consts::TAU;
+    for j in [3, 5] {
+        let (lo, hi) = out
+            .samples
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                let q = s.robots[r].q[j];
+                (a.min(q), b.max(q))
+            });
+        if !(lo.is_finite() && hi.is_finite()) {
+            continue;
+        }
+        let slack = |k: f64| (lo + k * TAU - limits.lower[j]).min(limits.upper[j] - (hi + k * TAU));
+        let mut best = 0.0;
+        for k in [-3.0, -2.0, -1.0, 1.0, 2.0, 3.0] {
+            if slack(k) > slack(best) {
+                best = k;
+            }
+        }
+        if best != 0.0 {
+            for s in &mut out.samples {
+                s.robots[r].q[j] += best * TAU;
+            }
+        }
     }
 }
 
