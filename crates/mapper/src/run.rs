@@ -20,6 +20,9 @@
 
 use std::collections::BTreeSet;
 
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -479,9 +482,22 @@ fn plan_input(
     settings: &MapSettings,
     pieces: &[Piece],
 ) -> PlanInput {
+    // The pieces in the plan are validated in parallel (rayon), in plan order; the target
+    // rates of the mission are computed once for all of them.
+    let rates = preprocess::target_angular_velocity(mission);
+    let mut validated: Vec<Option<PlanLeg>> = pieces
+        .par_iter()
+        .enumerate()
+        .map(|(id, piece)| {
+            piece.in_plan().then(|| {
+                let o = &piece.outcome;
+                plan_leg(id, o, mission, &rates, facility, settings.record_timings)
+            })
+        })
+        .collect();
     let mut legs = Vec::new();
     let mut skipped = Vec::new();
-    for (id, piece) in pieces.iter().enumerate() {
+    for (piece, validated) in pieces.iter().zip(validated.iter_mut()) {
         let o = &piece.outcome;
         match &piece.left_out {
             Some(reason) => {
@@ -508,7 +524,7 @@ fn plan_input(
                         o.label
                     );
                 }
-                legs.push(plan_leg(id, o, mission, facility, settings.record_timings));
+                legs.extend(validated.take());
             }
         }
     }
@@ -548,10 +564,12 @@ fn plan_leg(
     id: usize,
     o: &LegOutcome,
     mission: &Mission,
+    rates: &[Vector3<f64>],
     facility: &Facility,
     record_timings: bool,
 ) -> PlanLeg {
-    let validation = validation::validate_leg_with_mission(facility, &o.leg, &o.eval, mission);
+    let validation =
+        validation::validate_leg_with_mission_rates(facility, &o.leg, &o.eval, mission, rates);
     let samples = o
         .eval
         .samples

@@ -291,6 +291,19 @@ pub fn validate_leg_with_mission(
     validate(facility, leg, eval, Some((mission, &rates)))
 }
 
+/// [`validate_leg_with_mission`] with the mission's target rates given (`rates`, from
+/// [`target_angular_velocity`] of `mission`), for a caller that validates several legs of one
+/// mission.
+pub(crate) fn validate_leg_with_mission_rates(
+    facility: &Facility,
+    leg: &Leg,
+    eval: &LegEval,
+    mission: &Mission,
+    rates: &[Vector3<f64>],
+) -> ValidationReport {
+    validate(facility, leg, eval, Some((mission, rates)))
+}
+
 /// The mission and its ᴺω_T/N per sample.
 type Truth<'m> = Option<(&'m Mission, &'m [Vector3<f64>])>;
 
