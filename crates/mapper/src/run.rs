@@ -230,8 +230,8 @@ impl MapRun {
 ///
 /// # Performance
 ///
-/// The embedded mission (2,893 samples, 12 legs) maps in about 0.4 s on 2 threads; see
-/// `cargo bench --bench default_run`.
+/// The embedded mission (2,881 samples, 12 legs cut into 20 pieces, 12 of them hostable and
+/// solved) is measured by `cargo bench --bench default_run`.
 pub fn map(
     mission: &Mission,
     facility: &Facility,
