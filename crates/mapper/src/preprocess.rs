@@ -28,8 +28,9 @@
 //!   (d·ê₁)ê₁) — the Gram–Schmidt step the thesis leaves implicit, so that `R_N/C` is a rotation.
 //! - [`AttitudeMode::NPlane`]: ê₂ = unit(ẑ_N × ê₁), parallel to the xy-plane of {N}.
 //! - ê₃ = ê₁ × ê₂ (unit by construction).
-//! - Degenerate cases: if d is (numerically) radial or zero, that sample uses the NPlane rule; if
-//!   ê₁ ∥ ẑ_N, the NPlane rule uses ê₂ = x̂_N. A spacecraft at the target centre is an error.
+//! - Degenerate cases: if d is (numerically) radial or zero — its part across ê₁ below 10⁻⁹ of
+//!   |d| or of |ᴺr| (a hover, a radial hop's apex, where d is round-off) — that sample uses the
+//!   NPlane rule; if ê₁ ∥ ẑ_N, the NPlane rule uses ê₂ = x̂_N. A spacecraft at the target centre is an error.
 //! - [`AttitudeMode::Auto`] (default) uses the mission's `q_n_c` when every sample of the leg has
 //!   one, and `OrbitDirection` otherwise.
 //!
@@ -535,7 +536,9 @@ pub fn camera_attitude(
                     positions[k + 1] - positions[k - 1]
                 };
                 let perp = d - d.dot(&e1) * e1;
-                if d.norm() == 0.0 || perp.norm() <= 1e-9 * d.norm() {
+                // Radial (or no) motion, also when d is round-off: the two neighbours of a
+                // hop's apex coincide, and what is left of d points anywhere.
+                if d.norm() == 0.0 || perp.norm() <= 1e-9 * d.norm().max(rn) {
                     nplane()
                 } else {
                     perp.normalize()

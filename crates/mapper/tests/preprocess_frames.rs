@@ -263,6 +263,16 @@ fn spacecraft_attitude_modes() {
         .collect();
     let rs = preprocess::camera_attitude(&radial, AttitudeMode::OrbitDirection).unwrap();
     assert!((rs[1] * Vector3::y()).z.abs() < 1e-15);
+    // Out and back along a radius: at the apex the neighbours coincide up to round-off, and
+    // what is left of their difference must not steer ê₂ (the N-plane rule again).
+    let u = Vector3::new(1.0, 2.0, 0.5).normalize();
+    let hop = [
+        u * 3000.0,
+        u * 3000.5,
+        u * 3000.0 + Vector3::new(3e-13, 0.0, 1e-13),
+    ];
+    let rs = preprocess::camera_attitude(&hop, AttitudeMode::OrbitDirection).unwrap();
+    assert!((rs[1] * Vector3::y()).z.abs() < 1e-15);
     // On the N z axis the N-plane rule uses x̂_N.
     let polar = [
         Vector3::new(0.0, 0.0, 2000.0),
