@@ -6,7 +6,10 @@
 //! IK branches of the mapper core, and every row of [`Constraints`] ≤ 0 (joint limits, speeds,
 //! reach, floor, walls, ceiling, robot–robot, lamp phase and lamp collision, with the
 //! facility's margins). A mission sample is hostable when one of the legs that hold it hosts
-//! it. A hostable sample is not yet a mapped one — a piece of a leg needs one placement for
+//! it next to a hostable neighbour in that leg: a piece has two samples at least, so a lone
+//! hostable leg sample (its neighbours unhostable) cannot be mapped, and the mission sample
+//! counts as its closer neighbour ([`MissionHosting::binding`], [`MissionHosting::worst`]).
+//! A hostable sample is not yet a mapped one — a piece of a leg needs one placement for
 //! all its samples, and a controller-rate motion between them — but an unhostable sample
 //! cannot be mapped by any placement, so the leg solver leaves it out without solving.
 //!
@@ -371,11 +374,12 @@ impl SampleHosting {
 /// One mission sample in the envelope.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionHosting {
-    /// Whether a leg holding it hosts it.
+    /// Whether a leg holding it hosts it next to a hostable neighbour (see the module docs).
     pub hostable: bool,
     /// The binding family (of the leg sample closest to being hosted when not hostable).
     pub binding: Binding,
-    /// The smallest largest row over its leg samples (+∞ when in no leg).
+    /// The smallest largest row over its leg samples (a lone hostable sample takes its closer
+    /// neighbour's; +∞ when in no leg).
     pub worst: f64,
     /// Mission time since the epoch, s.
     pub t: f64,
@@ -1077,21 +1081,51 @@ fn aggregate(
         })
         .collect();
     for (leg, hosting) in legs.iter().zip(per_leg) {
-        for (s, h) in leg.samples.iter().zip(hosting) {
+        for (k, s) in leg.samples.iter().enumerate() {
             let Some(m) = out.get_mut(s.mission_index) else {
                 continue;
             };
+            let (hostable, binding, worst) = in_a_piece(hosting, k);
             let replace = if m.hostable {
                 false
             } else {
-                h.hostable() || h.worst < m.worst
+                hostable || worst < m.worst
             };
             if replace {
-                m.hostable = h.hostable();
-                m.binding = h.binding;
-                m.worst = h.worst;
+                m.hostable = hostable;
+                m.binding = binding;
+                m.worst = worst;
             }
         }
     }
     out
+}
+
+/// Leg sample `k` as a piece of its leg can hold it: (hostable, binding, worst). A piece has
+/// two samples at least, so a hostable sample with no hostable neighbour in its leg is not
+/// mappable: it counts as its closer neighbour (not hostable, that neighbour's binding and
+/// value).
+fn in_a_piece(hosting: &[SampleHosting], k: usize) -> (bool, Binding, f64) {
+    let Some(h) = hosting.get(k) else {
+        return (false, Binding::NoLeg, f64::INFINITY);
+    };
+    if !h.hostable() {
+        return (false, h.binding, h.worst);
+    }
+    let mut closest: Option<&SampleHosting> = None;
+    for j in [k.checked_sub(1), k.checked_add(1)].into_iter().flatten() {
+        let Some(n) = hosting.get(j) else {
+            continue;
+        };
+        if n.hostable() {
+            return (true, h.binding, h.worst);
+        }
+        if closest.is_none_or(|c| n.worst < c.worst) {
+            closest = Some(n);
+        }
+    }
+    match closest {
+        Some(n) => (false, n.binding, n.worst),
+        None => (false, Binding::NoLeg, f64::INFINITY),
+    }
 }
