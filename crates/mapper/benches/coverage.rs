@@ -79,10 +79,7 @@ fn print_once(missions: &[(String, Mission)], f: &Facility) {
 
 fn benches(c: &mut Criterion) {
     let f = Facility::raffaello();
-    let fam: Vec<(String, Mission)> = families()
-        .iter()
-        .map(|s| (s.name(), s.mission()))
-        .collect();
+    let fam: Vec<(String, Mission)> = families().iter().map(|s| (s.name(), s.mission())).collect();
     let embedded = itokawa::mission();
     let long = seventy_days().mission();
     let mut g = c.benchmark_group("coverage");

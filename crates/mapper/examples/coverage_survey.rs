@@ -6,7 +6,7 @@
 //! ```text
 //! cargo run --release -p raffaello-mapper --example coverage_survey -- [--threads N] [--pieces] SET...
 //! ```
-//! A SET is `families` (the 24 generated missions of `mission::generate::families()` at
+//! A SET is `families` (the 32 generated missions of `mission::generate::families()` at
 //! δ_L = 1/2000), `practice` (the two practice missions of `tests/data/missions/` at 1/2000 and
 //! 1/669), `embedded` (the embedded mission at 1/2000) or `default` (the embedded mission at
 //! the default scale), `seventy` (the 20,161 samples of `mission::generate::seventy_days()` at

@@ -335,8 +335,13 @@ fn families_at(scale: f64) {
         .iter()
         .map(|s| map_and_check(&s.name(), &s.mission(), &facility, scale))
         .collect();
-    let hostable: usize = rows.iter().map(|r| r.hostable).sum();
-    assert!(hostable > 0, "nothing hostable at 1/{:.0}", 1.0 / scale);
+    // The check must see hostable samples on several missions, or it proves little.
+    let with = rows.iter().filter(|r| r.hostable > 0).count();
+    assert!(
+        with >= 5,
+        "{with} missions with hostable samples at 1/{:.0}",
+        1.0 / scale
+    );
     report(&format!("families at 1/{:.0}", 1.0 / scale), &rows);
 }
 
@@ -369,10 +374,16 @@ fn families_map_what_the_envelope_hosts_with_the_lamp_searched() {
         settings.preprocess.length_scale = scale;
         for spec in &picks {
             let mission = spec.mission();
-            let choice =
-                lamp::search(&mission, &facility, &settings, &LampSearchSettings::default())
-                    .unwrap_or_else(|e| panic!("{}: {e}", spec.name()));
-            assert!(choice.chosen.hostable >= choice.baseline.hostable || !choice.baseline_in_region);
+            let choice = lamp::search(
+                &mission,
+                &facility,
+                &settings,
+                &LampSearchSettings::default(),
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}", spec.name()));
+            assert!(
+                choice.chosen.hostable >= choice.baseline.hostable || !choice.baseline_in_region
+            );
             let name = format!("{} @ 1/{:.0}", spec.name(), 1.0 / scale);
             rows.push(map_and_check(&name, &mission, &choice.facility, scale));
         }

@@ -346,7 +346,8 @@ impl Spec {
             } => {
                 let a = 0.5 * (periapsis_m + apoapsis_m);
                 let vp = (itokawa::GM * (2.0 / periapsis_m - 1.0 / a)).sqrt();
-                let i = Rotation3::from_axis_angle(&Vector3::x_axis(), inclination_deg.to_radians());
+                let i =
+                    Rotation3::from_axis_angle(&Vector3::x_axis(), inclination_deg.to_radians());
                 kepler(
                     &(i * Vector3::new(periapsis_m, 0.0, 0.0)),
                     &(i * Vector3::new(0.0, vp, 0.0)),
@@ -458,8 +459,8 @@ fn kepler(r0: &Vector3<f64>, v0: &Vector3<f64>, dt: f64) -> (Vector3<f64>, Vecto
     let eval = |chi: f64| {
         let z = alpha * chi * chi;
         let (c, s) = stumpff(z);
-        let f = sigma * chi * chi * c + (1.0 - alpha * r0n) * chi * chi * chi * s + r0n * chi
-            - sm * dt;
+        let f =
+            sigma * chi * chi * c + (1.0 - alpha * r0n) * chi * chi * chi * s + r0n * chi - sm * dt;
         let r = chi * chi * c + sigma * chi * (1.0 - z * s) + r0n * (1.0 - z * c);
         (f, r)
     };
