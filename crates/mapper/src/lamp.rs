@@ -417,7 +417,7 @@ fn subsample(mission: &Mission, legs: &[Leg], max: usize) -> (Vec<Leg>, Vec<bool
         sub.samples.clear();
         for s in &leg.samples {
             if g % stride == 0 {
-                sub.samples.push(s.clone());
+                sub.samples.push(*s);
                 if let Some(m) = selected.get_mut(s.mission_index) {
                     *m = true;
                 }
@@ -533,7 +533,7 @@ fn search_in_pool(
         hosted.push((full.hostable(&f)?, *pose));
         evaluations.envelopes += 1;
     }
-    hosted.sort_by(|a, b| b.0.cmp(&a.0));
+    hosted.sort_by_key(|a| std::cmp::Reverse(a.0));
     let mut chosen: Option<(LampScore, Facility)> = None;
     for &(_, pose) in hosted.iter().take(search.finalists) {
         let f = with_pose(facility, pose);
@@ -556,7 +556,7 @@ fn search_in_pool(
     Ok(LampChoice {
         chosen,
         baseline,
-        baseline_in_region: baseline_in_region,
+        baseline_in_region,
         facility,
         evaluations,
     })

@@ -309,12 +309,17 @@ impl Spec {
     }
 
     /// Times of the impulsive manoeuvres inside the mission, s (the velocity jumps there; the
-    /// sample at such a time carries the post-impulse velocity).
+    /// sample at such a time carries the post-impulse velocity); empty for a spec
+    /// [`Spec::validate`] refuses.
     pub fn impulse_times(&self) -> Vec<f64> {
+        if self.validate().is_err() {
+            return Vec::new();
+        }
         match self.motion {
             Motion::Manoeuvre { .. } => vec![0.5 * self.duration_s],
-            Motion::StationKeeping { period_s, .. } if period_s > 0.0 => (1..)
+            Motion::StationKeeping { period_s, .. } => (1..)
                 .map(|k| k as f64 * period_s)
+                .take(MAX_SAMPLES as usize)
                 .take_while(|&t| t <= self.duration_s)
                 .collect(),
             _ => Vec::new(),
