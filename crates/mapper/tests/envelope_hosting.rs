@@ -120,11 +120,12 @@ fn a_hover_mapped_whole_is_hostable_everywhere() {
 
 #[test]
 fn a_camera_inside_the_mock_up_is_hostable_nowhere() {
-    // 150 m from the centre of a 535 m long target: at 1/2000 the camera would sit 7.5 cm
-    // from the mock-up's centre, inside it.
+    // 300 m from the centre of a target whose longest semi-axis is 267.5 m: at 1/2000 the
+    // camera would sit 15 cm from the mock-up's centre, inside the ball the collision model
+    // gives the mock-up (13.4 cm) widened by the camera body and the robots' margin.
     let inside = Spec {
         motion: Motion::Hover {
-            range_m: 150.0,
+            range_m: 300.0,
             latitude_deg: 0.0,
         },
         phase_deg: 90.0,
