@@ -1,5 +1,6 @@
 //! Our SQP against a peer: NLopt's SLSQP on the same problem (every downsampled leg of the
-//! embedded mission, the same rows, gradients, backoff and initial guess). Wherever SLSQP
+//! fixture mission the facility reaches whole, `fixtures.rs`; the same rows, gradients,
+//! backoff and initial guess). Wherever SLSQP
 //! ends feasible, ours must end feasible too and never at a worse cost (beyond 1e-6, the
 //! accuracy both stop at); both judged on every sample of the leg, not on the downsampled
 //! rows the solvers saw.
@@ -7,8 +8,11 @@
 #[path = "support/slsqp.rs"]
 mod slsqp;
 
+// The fixture is shared with the mapper binary, which uses all of it.
+#[allow(dead_code)]
+mod fixtures;
+
 use raffaello_mapper::constraints::Constraints;
-use raffaello_mapper::facility::Facility;
 use raffaello_mapper::mapping::MapperCore;
 use raffaello_mapper::optimise::legs::{
     downsample_indices, initial_guess, LegProblem, SolveSettings,
@@ -17,12 +21,7 @@ use raffaello_mapper::optimise::sqp;
 
 #[test]
 fn never_worse_than_slsqp_where_slsqp_is_feasible() {
-    let f = Facility::raffaello();
-    let legs = raffaello_mapper::preprocess::legs(
-        raffaello_mapper::mission::itokawa::mission(),
-        &raffaello_mapper::preprocess::PreprocessSettings::default(),
-    )
-    .unwrap();
+    let (f, legs) = fixtures::setup();
     let s = SolveSettings::default();
     let (mut compared, mut ours_feasible) = (0, 0);
     for leg in &legs {
@@ -57,10 +56,11 @@ fn never_worse_than_slsqp_where_slsqp_is_feasible() {
         }
     }
     // The comparison must not be vacuous (SLSQP ends feasible on legs 0, 1, 2, 4 and 7 of
-    // the 12; ours on 9: every leg but the three that need the rescue starts).
+    // the 12; ours on 8: every leg but the three that need the rescue starts and leg 3, which
+    // both solvers end 2.6-2.8e-5 over between the downsampled rows they saw).
     assert!(compared >= 5, "SLSQP feasible on only {compared} legs");
     assert!(
-        ours_feasible >= 9,
+        ours_feasible >= 8,
         "ours feasible on only {ours_feasible} legs"
     );
 }
