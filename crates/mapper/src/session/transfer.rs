@@ -475,12 +475,15 @@ impl<'s> Planner<'s> {
     fn line(&self, a: &Config, b: &Config, t0: u64) -> Vec<TimedState> {
         let delta: Config = std::array::from_fn(|r| std::array::from_fn(|j| b[r][j] - a[r][j]));
         let mut t_min: f64 = 0.0;
-        for r in 0..2 {
-            for j in 0..6 {
-                let d = delta[r][j].abs();
-                let v = QUINTIC_PEAK_RATE * d / self.speed[r][j];
-                let acc = (QUINTIC_PEAK_ACCEL * d / self.settings.accel_rad_s2[r][j]).sqrt();
-                t_min = t_min.max(v).max(acc);
+        for ((dr, vr), ar) in delta
+            .iter()
+            .zip(&self.speed)
+            .zip(&self.settings.accel_rad_s2)
+        {
+            for ((d, v), acc) in dr.iter().zip(vr).zip(ar) {
+                let by_speed = QUINTIC_PEAK_RATE * d.abs() / v;
+                let by_accel = (QUINTIC_PEAK_ACCEL * d.abs() / acc).sqrt();
+                t_min = t_min.max(by_speed).max(by_accel);
             }
         }
         if t_min == 0.0 {
