@@ -62,6 +62,7 @@ pub mod plan;
 pub mod preprocess;
 pub mod run;
 pub mod scale;
+pub mod session;
 #[doc(hidden)]
 pub mod testing;
 pub mod validation;

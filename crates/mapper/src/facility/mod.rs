@@ -118,11 +118,21 @@ pub struct RobotMount {
     pub upper_deg: [f64; 6],
     /// Maximum joint speeds, rad/s.
     pub speed_rad_s: [f64; 6],
+    /// Maximum joint accelerations S, L, U, R, B, T, rad/s²: the bound of the ramps into and
+    /// out of each leg ([`crate::session`]). Optional in a facility file (key
+    /// `accel_rad_s2`); absent, the embedded conservative values.
+    #[serde(default = "default_accel_rad_s2")]
+    pub accel_rad_s2: [f64; 6],
     /// Radius of the base column capsule (B origin → J1), m.
     pub base_radius_m: f64,
     /// Capsule radii of the links between consecutive joint points J1→J2, J2→J3, J3→J4,
     /// J4→J5, J5→J6, J6→EE, m.
     pub link_radii_m: [f64; 6],
+}
+
+/// The acceleration limits a facility file that states none gets: the embedded values.
+fn default_accel_rad_s2() -> [f64; 6] {
+    raffaello::ACCEL_RAD_S2
 }
 
 impl RobotMount {

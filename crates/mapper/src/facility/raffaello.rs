@@ -82,6 +82,12 @@ const ROBOT_NOTES: &[Note] = &[
         "Table 1.10: maximum joint speeds (S L U R B T).",
     ),
     Note::key(
+        "accel_rad_s2",
+        "Assumption: joint acceleration limits (S L U R B T) of the ramps into and out of legs.\n\
+         Yaskawa publishes none for the GP12; a conservative choice, far below what the arm\n\
+         does (it reaches its Table 1.10 speeds within a fraction of a second).",
+    ),
+    Note::key(
         "base_radius_m",
         "Assumption: base column capsule radius (B -> J1).",
     ),
@@ -92,6 +98,11 @@ const ROBOT_NOTES: &[Note] = &[
 ];
 /// Maximum joint speeds S, L, U, R, B, T of a GP12, rad/s (Table 1.10).
 const SPEEDS_RAD_S: [f64; 6] = [4.53, 4.01, 4.53, 8.20, 8.20, 12.2];
+/// Maximum joint accelerations S, L, U, R, B, T of a GP12, rad/s² (assumption: Yaskawa
+/// publishes no acceleration limits; a conservative choice, 1 rad/s² on the main axes and
+/// 2 rad/s² on the wrist). The ramps of a plan never need more than a few hundredths of it
+/// (leg rates are below 0.01 rad/s).
+pub(super) const ACCEL_RAD_S2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
 /// Base column capsule radius, m (assumption).
 const BASE_RADIUS_M: f64 = 0.18;
 /// Link capsule radii J1→J2 … J6→EE, m (assumption).
@@ -116,6 +127,7 @@ fn gp12_1() -> RobotMount {
         lower_deg: [-170.0, -90.0, -85.0, -200.0, -140.0, -455.0],
         upper_deg: [170.0, 155.0, 150.0, 200.0, 140.0, 455.0],
         speed_rad_s: SPEEDS_RAD_S,
+        accel_rad_s2: ACCEL_RAD_S2,
         base_radius_m: BASE_RADIUS_M,
         link_radii_m: LINK_RADII_M,
     }
@@ -143,6 +155,7 @@ fn gp12_2() -> RobotMount {
         lower_deg: [-170.0, -90.0, -85.0, -200.0, -90.0, -455.0],
         upper_deg: [170.0, 155.0, 150.0, 200.0, 90.0, 455.0],
         speed_rad_s: SPEEDS_RAD_S,
+        accel_rad_s2: ACCEL_RAD_S2,
         base_radius_m: BASE_RADIUS_M,
         link_radii_m: LINK_RADII_M,
     }

@@ -547,7 +547,7 @@ fn segment_box_distance(a: &Point3<f64>, b: &Point3<f64>, boxed: &[[f64; 2]; 3])
 
 impl RobotMount {
     /// Checks the mount of `robot` on its own: finite base pose, each joint's limits finite
-    /// and ordered, positive speeds and capsule radii. Keys are `robots[i].…`.
+    /// and ordered, positive speeds, accelerations and capsule radii. Keys are `robots[i].…`.
     ///
     /// # Errors
     ///
@@ -579,6 +579,7 @@ impl RobotMount {
                 ));
             }
             positive(self.speed_rad_s[j], &k(&format!("speed_rad_s[{j}]")))?;
+            positive(self.accel_rad_s2[j], &k(&format!("accel_rad_s2[{j}]")))?;
             positive(self.link_radii_m[j], &k(&format!("link_radii_m[{j}]")))?;
         }
         positive(self.base_radius_m, &k("base_radius_m"))

@@ -1,0 +1,221 @@
+//! The session a controller plays: each leg entered from rest by a ramp-in and left to rest
+//! by a ramp-out ([`ramp`]), both outside the mission window (in the gap between legs), so the
+//! leg's own samples are untouched.
+//!
+//! [`leg_session`] plans the two ramps of a leg within the facility's acceleration limits
+//! (`accel_rad_s2` of each robot) and checks them with the same continuous-time check as the
+//! legs ([`check_motion`]: limits, speeds, room, robot–robot, lamp, in the leg's hemisphere)
+//! at the controller rate. A ramp that violates anything is planned again shorter (its rest
+//! point closer to the leg); if no duration the acceleration limits allow is safe, the leg has
+//! no session and the error says why. No unsafe ramp is ever returned.
+//!
+//! The rest states are where whatever moves the robots between legs starts and ends:
+//! [`LegSession::rest_before`] (the start of the ramp-in) and [`LegSession::rest_after`] (the
+//! end of the ramp-out).
+
+pub mod ramp;
+
+use gp12_kin::Joints;
+use thiserror::Error;
+
+use crate::constraints::{
+    check_motion, CollisionModel, ConstraintError, Constraints, MotionViolation,
+    TimedState,
+};
+use crate::facility::Facility;
+use crate::leg::Hemisphere;
+pub use ramp::{Ramp, RampError, RampKind, RampPoint, MAX_RAMP_S, MIN_RAMP_S, RAMP_STEP_S};
+
+/// A state of both robots at rest (rates 0): joint positions `[GP12₁, GP12₂]`, rad.
+pub type RestState = [Joints; 2];
+
+/// The ramps of one leg.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegSession {
+    /// From rest to the leg's first state; ends at the leg's first sample.
+    pub ramp_in: Ramp,
+    /// From the leg's last state to rest; starts at the leg's last sample.
+    pub ramp_out: Ramp,
+}
+
+impl LegSession {
+    /// Where the robots must be, at rest, before the leg: the start of the ramp-in.
+    pub fn rest_before(&self) -> RestState {
+        self.ramp_in.rest()
+    }
+
+    /// Where the robots are, at rest, after the leg: the end of the ramp-out.
+    pub fn rest_after(&self) -> RestState {
+        self.ramp_out.rest()
+    }
+}
+
+/// Why a leg has no session.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum SessionError {
+    /// The ramp cannot be planned within the acceleration limits.
+    #[error("leg {leg}: ramp-{}: {error}", kind_word(*.kind))]
+    Ramp {
+        /// Plan leg id.
+        leg: usize,
+        /// Which ramp.
+        kind: RampKind,
+        /// What failed.
+        error: RampError,
+    },
+    /// The constraints could not be set up or evaluated.
+    #[error("leg {leg}: ramp check: {error}")]
+    Constraint {
+        /// Plan leg id.
+        leg: usize,
+        /// What failed.
+        error: ConstraintError,
+    },
+    /// Every ramp the acceleration limits allow violates a constraint.
+    #[error(
+        "leg {leg}: no safe ramp-{} (the first tried, {duration_s} s, violates {} by {:.3e} at \
+         t = {:.3} s)",
+        kind_word(*.kind), .violation.check.label(), .violation.value, .violation.t
+    )]
+    Unsafe {
+        /// Plan leg id.
+        leg: usize,
+        /// Which ramp.
+        kind: RampKind,
+        /// Duration of the first ramp tried, s.
+        duration_s: f64,
+        /// Its first violation (time from the ramp's start).
+        violation: MotionViolation,
+    },
+}
+
+fn kind_word(kind: RampKind) -> &'static str {
+    match kind {
+        RampKind::In => "in",
+        RampKind::Out => "out",
+    }
+}
+
+/// A leg end as the ramps see it: both robots' positions and rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegEnd {
+    /// Joint positions `[GP12₁, GP12₂]`, rad.
+    pub q: [Joints; 2],
+    /// Joint rates, rad/s.
+    pub qdot: [Joints; 2],
+}
+
+/// The ramps of leg `leg` (plan id, for errors) on `hemisphere`, whose first and last states
+/// are `first` and `last`, planned within `facility`'s acceleration limits and checked at
+/// `rate_hz` (see the module docs).
+///
+/// # Errors
+///
+/// [`SessionError`]: no ramp within the limits, constraints that cannot be set up, or no safe
+/// ramp.
+pub fn leg_session(
+    facility: &Facility,
+    hemisphere: Hemisphere,
+    leg: usize,
+    first: &LegEnd,
+    last: &LegEnd,
+    rate_hz: f64,
+) -> Result<LegSession, SessionError> {
+    let c = Constraints::new(facility, hemisphere, CollisionModel::default())
+        .map_err(|error| SessionError::Constraint { leg, error })?;
+    let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
+    let ramp_in = safe_ramp(&c, RampKind::In, first, &accel, leg, rate_hz)?;
+    let ramp_out = safe_ramp(&c, RampKind::Out, last, &accel, leg, rate_hz)?;
+    Ok(LegSession { ramp_in, ramp_out })
+}
+
+/// The ramps of a leg planned on the acceleration limits alone, not checked against the
+/// room: for tests and tools that build plans of synthetic legs ([`leg_session`] is what a
+/// run uses).
+///
+/// # Errors
+///
+/// [`SessionError::Ramp`].
+pub fn leg_session_unchecked(
+    accel: &[Joints; 2],
+    leg: usize,
+    first: &LegEnd,
+    last: &LegEnd,
+) -> Result<LegSession, SessionError> {
+    let plan = |kind, end: &LegEnd| {
+        ramp::plan(kind, &end.q, &end.qdot, accel, MIN_RAMP_S)
+            .map_err(|error| SessionError::Ramp { leg, kind, error })
+    };
+    Ok(LegSession {
+        ramp_in: plan(RampKind::In, first)?,
+        ramp_out: plan(RampKind::Out, last)?,
+    })
+}
+
+/// The timed states of a ramp (times from its start, ns).
+pub fn ramp_states(ramp: &Ramp) -> Vec<TimedState> {
+    ramp.points
+        .iter()
+        .map(|p| TimedState {
+            ns: p.offset_ns,
+            q: p.q,
+            qdot: p.qdot,
+        })
+        .collect()
+}
+
+/// The first ramp of `kind` that passes [`check_motion`]: [`MIN_RAMP_S`] (or what the limits
+/// need) first, then the shortest the limits allow (the rest point closest to the leg), then
+/// longer ones up to [`MAX_RAMP_S`].
+fn safe_ramp(
+    c: &Constraints,
+    kind: RampKind,
+    end: &LegEnd,
+    accel: &[Joints; 2],
+    leg: usize,
+    rate_hz: f64,
+) -> Result<Ramp, SessionError> {
+    let mut first_failure: Option<(f64, MotionViolation)> = None;
+    let mut tries = vec![MIN_RAMP_S, RAMP_STEP_S];
+    let mut longer = 2.0 * MIN_RAMP_S;
+    while longer <= MAX_RAMP_S {
+        tries.push(longer);
+        longer *= 2.0;
+    }
+    for min_s in tries {
+        let r = ramp::plan(kind, &end.q, &end.qdot, accel, min_s)
+            .map_err(|error| SessionError::Ramp { leg, kind, error })?;
+        let report = check_motion(c, &ramp_states(&r), rate_hz)
+            .map_err(|error| SessionError::Constraint { leg, error })?;
+        match report.violations.first() {
+            None => return Ok(r),
+            Some(v) => {
+                first_failure.get_or_insert((r.duration_s(), *v));
+            }
+        }
+    }
+    let (duration_s, violation) = first_failure.expect("at least one ramp was tried");
+    Err(SessionError::Unsafe {
+        leg,
+        kind,
+        duration_s,
+        violation,
+    })
+}
+
+/// The gap between legs k and k + 1 the ramps need: the ramp-out of k and the ramp-in of
+/// k + 1 both fit in it, s (0 for fewer than two legs).
+pub fn required_gap_s(sessions: &[LegSession]) -> f64 {
+    sessions
+        .windows(2)
+        .map(|w| (w[0].ramp_out.duration_ns + w[1].ramp_in.duration_ns) as f64 * 1e-9)
+        .fold(0.0, f64::max)
+}
+
+/// The plan time, ns, of a ramp's start given the plan time of the leg sample it joins.
+pub fn ramp_start_ns(ramp: &Ramp, join_ns: u64) -> u64 {
+    match ramp.kind {
+        RampKind::In => join_ns.saturating_sub(ramp.duration_ns),
+        RampKind::Out => join_ns,
+    }
+}
