@@ -205,6 +205,74 @@ pub(crate) enum LampMode {
     Auto,
 }
 
+/// `--controller`: who plays the plan's goals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ControllerArg {
+    /// Yaskawa's MotoROS2 (YRC1000): at most 200 points per goal, joint names `joint_1..6`
+    /// (`group_N/joint_1..6` with --goals combined).
+    Motoros2,
+    /// ros2_control's joint_trajectory_controller: joint names `gp12_N/joint_s..t`.
+    #[default]
+    #[value(name = "ros2-control")]
+    Ros2Control,
+    /// No controller in particular: every sample, the plan's joint names.
+    None,
+}
+
+impl From<ControllerArg> for raffaello_mapper::plan::Controller {
+    fn from(c: ControllerArg) -> Self {
+        match c {
+            ControllerArg::Motoros2 => Self::Motoros2,
+            ControllerArg::Ros2Control => Self::Ros2Control,
+            ControllerArg::None => Self::None,
+        }
+    }
+}
+
+/// `--goals`: one goal per robot and leg, or one 12-joint goal per leg.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub(crate) enum GoalsArg {
+    /// One 6-joint goal per robot and leg on /gp12_N/joint_trajectory.
+    #[default]
+    PerRobot,
+    /// One 12-joint goal per leg on /yrc1000/joint_trajectory (MotoROS2 only: both arms as
+    /// groups of one YRC1000).
+    Combined,
+}
+
+impl From<GoalsArg> for raffaello_mapper::plan::GoalShape {
+    fn from(g: GoalsArg) -> Self {
+        match g {
+            GoalsArg::PerRobot => Self::PerRobot,
+            GoalsArg::Combined => Self::Combined,
+        }
+    }
+}
+
+impl Args {
+    /// Usage errors clap cannot see alone: `--goals combined` needs `--controller motoros2`.
+    ///
+    /// # Errors
+    ///
+    /// A clap usage error (exit 2).
+    pub(crate) fn check(&self) -> Result<(), clap::Error> {
+        let map = match &self.command {
+            None => &self.map,
+            Some(Command::Map(m)) => m,
+            Some(_) => return Ok(()),
+        };
+        if map.goals == GoalsArg::Combined && map.controller != ControllerArg::Motoros2 {
+            use clap::CommandFactory;
+            return Err(Args::command().error(
+                clap::error::ErrorKind::ArgumentConflict,
+                "--goals combined needs --controller motoros2 (one 12-joint goal for both arms \
+                 as groups of one YRC1000)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `--length-scale`: a scale, or the search for one.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum LengthScaleArg {
@@ -380,6 +448,14 @@ pub(crate) struct MapArgs {
     #[arg(long, value_name = "HZ", default_value_t = 250.0, value_parser = parse_controller_rate,
           allow_hyphen_values = true)]
     pub(crate) controller_rate: f64,
+    /// The controller that plays the goals (/gp12_N/joint_trajectory): each goal is a leg with
+    /// its ramps from and to rest, stamp zero, shaped to what the controller accepts.
+    #[arg(long, value_name = "NAME", value_enum, default_value_t = ControllerArg::Ros2Control)]
+    pub(crate) controller: ControllerArg,
+    /// How the goals are cut: `per-robot`, or `combined` (one 12-joint goal per leg on
+    /// /yrc1000/joint_trajectory; only with --controller motoros2).
+    #[arg(long, value_name = "SHAPE", value_enum, default_value_t = GoalsArg::PerRobot)]
+    pub(crate) goals: GoalsArg,
     /// Record wall-clock solve times in the plan (makes the file differ between runs).
     #[arg(long)]
     pub(crate) record_timings: bool,

@@ -199,6 +199,10 @@ impl MapConfig {
             settings.solve.certify.rate_hz = m.controller_rate;
             settings.leg_gap_s = m.leg_gap;
             settings.record_timings = m.record_timings;
+            settings.goals = raffaello_mapper::plan::GoalSettings {
+                controller: m.controller.into(),
+                shape: m.goals.into(),
+            };
         }
         settings.validate()?;
         raffaello_mapper::run::facility_at_length_scale(&facility, length_scale)?;

@@ -83,6 +83,9 @@ pub(crate) use outln;
 pub fn main() -> ExitCode {
     files::install_signal_cleanup();
     let args = cli::Args::parse();
+    if let Err(e) = args.check() {
+        e.exit();
+    }
     init_logging();
     match run(args) {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -33,11 +33,13 @@ use crate::mission::Mission;
 use crate::optimise::legs::{
     self, LegOutcome, LegProgress, LegStatus, SolveSettings, SolveSettingsError,
 };
+use crate::plan::goals::{GoalError, GoalSettings};
 use crate::plan::{
     InputRecord, LegSummary, MissionRecord, PlanInput, PlanLeg, PlanSample, RunRecord, Scene,
     SkippedPiece, RUN_RECORD_FORMAT,
 };
 use crate::preprocess::{self, PreprocessError, PreprocessSettings, PreprocessSettingsError};
+use crate::session::{self, LegEnd, LegSession};
 use crate::validation;
 
 /// Tool name and version recorded in plans (the library and the `raffaello-map` command line
@@ -71,6 +73,8 @@ pub struct MapSettings {
     pub record_timings: bool,
     /// The hosting envelope computed before the solver ([`crate::envelope`]).
     pub envelope: EnvelopeSettings,
+    /// The controller the plan's goals are shaped for ([`crate::plan::goals`]).
+    pub goals: GoalSettings,
 }
 
 impl Default for MapSettings {
@@ -82,6 +86,7 @@ impl Default for MapSettings {
             leg_gap_s: 10.0,
             record_timings: false,
             envelope: EnvelopeSettings::default(),
+            goals: GoalSettings::default(),
         }
     }
 }
@@ -98,13 +103,15 @@ impl MapSettings {
     ///
     /// # Errors
     ///
-    /// [`RunError::Settings`], [`RunError::Solve`] or [`RunError::LegGap`] naming the value.
+    /// [`RunError::Settings`], [`RunError::Solve`], [`RunError::LegGap`] or [`RunError::Goals`]
+    /// naming the value.
     pub fn validate(&self) -> Result<(), RunError> {
         self.preprocess.validate()?;
         self.solve.validate()?;
         if !(self.leg_gap_s.is_finite() && self.leg_gap_s >= 0.0) {
             return Err(RunError::LegGap(self.leg_gap_s));
         }
+        self.goals.validate()?;
         Ok(())
     }
 }
@@ -140,6 +147,9 @@ pub enum RunError {
     /// The hosting envelope could not be computed.
     #[error("hosting envelope: {0}")]
     Envelope(#[from] EnvelopeError),
+    /// The goal settings are inconsistent.
+    #[error("goals: {0}")]
+    Goals(#[from] GoalError),
 }
 
 /// One solved piece of a mission leg.
@@ -267,15 +277,24 @@ pub fn map_hosted(
     } = hosted;
     // The envelope cuts the legs and seeds their pieces; unhostable samples are not solved.
     let outcomes = legs::solve_hosted(&facility, &legs, &envelope, &settings.solve, progress);
-    let pieces: Vec<Piece> = outcomes
-        .into_iter()
-        .map(|outcome| {
-            let left_out = left_out_reason(&outcome);
+    let rate_hz = settings.solve.certify.rate_hz;
+    let (pieces, sessions): (Vec<Piece>, Vec<Option<LegSession>>) = outcomes
+        .into_par_iter()
+        .enumerate()
+        .map(|(id, mut outcome)| {
+            let mut left_out = left_out_reason(&outcome);
+            let mut session = None;
+            if left_out.is_none() {
+                match ramps(&facility, id, &mut outcome, rate_hz) {
+                    Ok(s) => session = Some(s),
+                    Err(why) => left_out = Some(why),
+                }
+            }
             log_piece(&outcome, left_out.as_deref());
-            Piece { left_out, outcome }
+            (Piece { left_out, outcome }, session)
         })
-        .collect();
-    let plan = plan_input(mission, &facility, settings, &pieces);
+        .unzip();
+    let plan = plan_input(mission, &facility, settings, &pieces, sessions);
     Ok(MapRun {
         facility,
         legs,
@@ -475,24 +494,77 @@ pub fn left_out_reason(o: &LegOutcome) -> Option<String> {
     })
 }
 
-/// The plan model of the pieces in the plan, and the run record.
+/// The ramps of a flyable piece (plan id `id`), with the samples outside safe joins dropped
+/// from `o` (leg, evaluation and mission range: the coverage counts what the plan holds);
+/// the reason in words when it has none ([`session::leg_session`]).
+fn ramps(
+    facility: &Facility,
+    id: usize,
+    o: &mut LegOutcome,
+    rate_hz: f64,
+) -> Result<LegSession, String> {
+    let states: Vec<LegEnd> = o
+        .eval
+        .samples
+        .iter()
+        .map(|s| LegEnd {
+            q: s.robots.map(|r| r.q),
+            qdot: s.robots.map(|r| r.qdot),
+        })
+        .collect();
+    if states.len() != o.leg.samples.len() || states.len() < 2 {
+        return Err("fewer than 2 samples to ramp into".into());
+    }
+    let t = session::leg_session(facility, o.leg.hemisphere, id, &states, rate_hz)
+        .map_err(|e| e.to_string())?;
+    let [a, b] = t.trim;
+    if a + b > 0 {
+        let n = states.len();
+        o.leg.samples.truncate(n - b);
+        o.leg.samples.drain(..a);
+        o.eval.samples.truncate(n - b);
+        o.eval.samples.drain(..a);
+        let first = o.leg.samples[0].mission_index;
+        let last = o.leg.samples[o.leg.samples.len() - 1].mission_index;
+        tracing::info!(
+            "piece {}: the ramps join {a} sample(s) after its start and {b} before its end (a \
+             constraint binds at the cut); mission samples {first}-{last} kept",
+            o.label
+        );
+        o.leg.mission_range = (first, last);
+    }
+    Ok(t.session)
+}
+
+/// The plan model of the pieces in the plan (with their ramps), and the run record.
 fn plan_input(
     mission: &Mission,
     facility: &Facility,
     settings: &MapSettings,
     pieces: &[Piece],
+    sessions: Vec<Option<LegSession>>,
 ) -> PlanInput {
     // The pieces in the plan are validated in parallel (rayon), in plan order; the target
     // rates of the mission are computed once for all of them.
     let rates = preprocess::target_angular_velocity(mission);
     let mut validated: Vec<Option<PlanLeg>> = pieces
         .par_iter()
+        .zip(sessions)
         .enumerate()
-        .map(|(id, piece)| {
-            piece.in_plan().then(|| {
-                let o = &piece.outcome;
-                plan_leg(id, o, mission, &rates, facility, settings.record_timings)
-            })
+        .map(|(id, (piece, session))| {
+            let o = &piece.outcome;
+            match (piece.in_plan(), session) {
+                (true, Some(session)) => Some(plan_leg(
+                    id,
+                    o,
+                    mission,
+                    &rates,
+                    facility,
+                    settings.record_timings,
+                    session,
+                )),
+                _ => None,
+            }
         })
         .collect();
     let mut legs = Vec::new();
@@ -528,6 +600,7 @@ fn plan_input(
             }
         }
     }
+    let (leg_gap_s, leg_gap_requested_s) = leg_gap(settings.leg_gap_s, &legs);
     PlanInput {
         record: RunRecord {
             format: RUN_RECORD_FORMAT,
@@ -548,7 +621,9 @@ fn plan_input(
                 threads: None,
                 ..settings.envelope
             },
-            leg_gap_s: settings.leg_gap_s,
+            leg_gap_s,
+            leg_gap_requested_s,
+            goals: settings.goals,
             skipped,
             // A caller that chose the lamp with `lamp::search` records it here.
             lamp: None,
@@ -559,7 +634,23 @@ fn plan_input(
     }
 }
 
-/// One piece of the plan: its summary, validation and samples.
+/// The leg gap of the plan: `asked`, or the longest ramp-out + ramp-in pair when that is
+/// longer (rounded up to 0.1 s; said at warn level), and the gap asked for when it grew.
+fn leg_gap(asked: f64, legs: &[PlanLeg]) -> (f64, Option<f64>) {
+    let sessions: Vec<LegSession> = legs.iter().map(|l| l.session.clone()).collect();
+    let need = session::required_gap_s(&sessions);
+    if need <= asked {
+        return (asked, None);
+    }
+    let grown = (need * 10.0).ceil() / 10.0;
+    tracing::warn!(
+        "the leg gap grows from {asked} s to {grown} s: the ramps out of one leg and into the \
+         next need {need:.1} s"
+    );
+    (grown, Some(asked))
+}
+
+/// One piece of the plan: its summary, validation, samples and ramps.
 fn plan_leg(
     id: usize,
     o: &LegOutcome,
@@ -567,6 +658,7 @@ fn plan_leg(
     rates: &[Vector3<f64>],
     facility: &Facility,
     record_timings: bool,
+    session: LegSession,
 ) -> PlanLeg {
     let validation =
         validation::validate_leg_with_mission_rates(facility, &o.leg, &o.eval, mission, rates);
@@ -604,6 +696,7 @@ fn plan_leg(
         },
         validation,
         samples,
+        session,
     }
 }
 

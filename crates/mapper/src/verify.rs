@@ -10,14 +10,26 @@
 //! The leg solver runs the same check on every piece before it accepts it, so a plan of the
 //! pieces [`crate::run::map`] puts in it passes here; this pass checks the encoded bytes
 //! themselves.
+//!
+//! The goals are checked as written ([`check_goals`]): each passes the checks of the
+//! controller the plan was shaped for ([`goals::check_goal`]), its ramps (the goal points
+//! before the leg's first sample and after its last) pass the same [`check_motion`] as the
+//! legs and stay within the facility's joint accelerations (the cubic Hermite segments through
+//! the points, largest at their ends), the goal joins the leg's first and last samples
+//! exactly, and the motion the controller plays through the goal points (MotoROS2 on whole
+//! milliseconds) stays within [`goals::RESAMPLE_TOLERANCE_RAD`] of the verified motion through
+//! the samples ([`goals::deviation`]).
 
 use thiserror::Error;
 
 use crate::constraints::{
-    check_motion, CollisionModel, ConstraintError, Constraints, MotionViolation,
+    check_motion, CollisionModel, ConstraintError, Constraints, MotionViolation, TimedState,
 };
-use crate::facility::Facility;
-use crate::plan::Plan;
+use crate::facility::{Facility, Robot};
+use crate::plan as goals_msg;
+use crate::plan::goals::{self, GoalSettings, GoalShape};
+use crate::plan::{Plan, ReadLeg};
+use crate::session::ramp::hermite_end_accels;
 
 /// A violation in a plan leg.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +49,30 @@ pub struct VerifyReport {
     pub states: usize,
     /// Of the instants between samples, those inside pieces proved in continuous time.
     pub proved_states: usize,
+    /// Every way a goal is not what its controller accepts or not the verified motion.
+    pub goal_issues: Vec<GoalIssue>,
+    /// Largest deviation of a goal's played motion from the verified one, rad.
+    pub goal_deviation_rad: f64,
+    /// Goals checked.
+    pub goals: usize,
+}
+
+/// A goal that its controller would refuse, or that does not play the verified motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoalIssue {
+    /// The plan leg id.
+    pub leg: usize,
+    /// The goal's topic.
+    pub topic: String,
+    /// What is wrong, in words.
+    pub what: String,
+}
+
+impl VerifyReport {
+    /// True when nothing is violated and every goal is accepted.
+    pub fn ok(&self) -> bool {
+        self.violations.is_empty() && self.goal_issues.is_empty()
+    }
 }
 
 /// Errors of [`verify_plan`].
@@ -76,6 +112,187 @@ pub fn verify_plan(
                 .into_iter()
                 .map(|violation| PlanViolation { leg: id, violation }),
         );
+        check_goals(&plan.record.goals, leg, facility, &c, rate_hz, &mut report).map_err(err)?;
     }
     Ok(report)
+}
+
+/// The timed states of a leg's goal(s) as written: both robots at each goal point, at plan
+/// time; `None` (with the issue said) when per-robot goals disagree on their points or a goal
+/// lacks a value.
+fn goal_states(
+    settings: &GoalSettings,
+    leg: &ReadLeg,
+    issue: &mut dyn FnMut(&str, String),
+) -> Option<Vec<TimedState>> {
+    let joints = |v: &[f64], at: usize| -> Option<[f64; 6]> {
+        v.get(at..at + 6).map(|s| std::array::from_fn(|j| s[j]))
+    };
+    let parts: Vec<(usize, usize, &goals_msg::JointTrajectory, u64)> = match settings.shape {
+        GoalShape::PerRobot => leg
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(r, g)| (r, 0, &g.trajectory, g.start_ns))
+            .collect(),
+        GoalShape::Combined => leg
+            .goals
+            .iter()
+            .flat_map(|g| {
+                [
+                    (0, 0, &g.trajectory, g.start_ns),
+                    (1, 6, &g.trajectory, g.start_ns),
+                ]
+            })
+            .collect(),
+    };
+    if parts.len() != 2 {
+        issue(
+            "",
+            format!("{} goal parts, expected both robots", parts.len()),
+        );
+        return None;
+    }
+    let (a, b) = (&parts[0], &parts[1]);
+    if a.2.points.len() != b.2.points.len() || a.3 != b.3 {
+        issue("", "the robots' goals differ in points or start".into());
+        return None;
+    }
+    let mut out = Vec::with_capacity(a.2.points.len());
+    for (pa, pb) in a.2.points.iter().zip(&b.2.points) {
+        if pa.time_from_start != pb.time_from_start {
+            issue("", "the robots' goal points are at different times".into());
+            return None;
+        }
+        let (Some(q0), Some(v0), Some(q1), Some(v1)) = (
+            joints(&pa.positions, a.1),
+            joints(&pa.velocities, a.1),
+            joints(&pb.positions, b.1),
+            joints(&pb.velocities, b.1),
+        ) else {
+            issue("", "a goal point lacks positions or velocities".into());
+            return None;
+        };
+        out.push(TimedState {
+            ns: a.3 + pa.time_from_start.nanos(),
+            q: [q0, q1],
+            qdot: [v0, v1],
+        });
+    }
+    Some(out)
+}
+
+/// The goal checks of one leg (see the module docs), into `report`.
+///
+/// # Errors
+/// Kinematic errors of the ramp check.
+pub fn check_goals(
+    settings: &GoalSettings,
+    leg: &ReadLeg,
+    facility: &Facility,
+    c: &Constraints,
+    rate_hz: f64,
+    report: &mut VerifyReport,
+) -> Result<(), ConstraintError> {
+    let id = leg.record.summary.id;
+    let mut issues = Vec::new();
+    let controller = settings.controller;
+    let topic_of = |k: usize| {
+        leg.goals
+            .get(k)
+            .map_or_else(String::new, |g| g.topic.clone())
+    };
+    for (k, g) in leg.goals.iter().enumerate() {
+        let robot = match settings.shape {
+            GoalShape::PerRobot => Robot::from_index(k),
+            GoalShape::Combined => None,
+        };
+        let names = settings.goal_names(robot);
+        for what in goals::check_goal(controller, &names, &g.trajectory) {
+            issues.push((g.topic.clone(), what));
+        }
+    }
+    report.goals += leg.goals.len();
+    let states = {
+        let mut push = |_: &str, what: String| issues.push((topic_of(0), what));
+        goal_states(settings, leg, &mut push)
+    };
+    if let (Some(states), Some(first), Some(last)) =
+        (states, leg.samples.first(), leg.samples.last())
+    {
+        let i0 = states.iter().position(|s| s.ns == first.ns);
+        let i1 = states.iter().rposition(|s| s.ns == last.ns);
+        match (i0, i1) {
+            (Some(i0), Some(i1)) if states[i0] == *first && states[i1] == *last && i0 <= i1 => {
+                let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
+                for ramp in [&states[..=i0], &states[i1..]] {
+                    let r = check_motion(c, ramp, rate_hz)?;
+                    report.states += r.states;
+                    report.proved_states += r.proved_states;
+                    report.violations.extend(
+                        r.violations
+                            .into_iter()
+                            .map(|violation| PlanViolation { leg: id, violation }),
+                    );
+                    if let Some(what) = accel_excess(ramp, &accel) {
+                        issues.push((topic_of(0), what));
+                    }
+                }
+                let played = goals::played(controller, &states[i0..=i1]);
+                let d = goals::deviation(&played, &leg.samples);
+                report.goal_deviation_rad = report.goal_deviation_rad.max(d);
+                if d > goals::RESAMPLE_TOLERANCE_RAD {
+                    issues.push((
+                        topic_of(0),
+                        format!(
+                            "the played motion deviates {d:.3e} rad from the verified one (bound \
+                             {} rad)",
+                            goals::RESAMPLE_TOLERANCE_RAD
+                        ),
+                    ));
+                }
+            }
+            _ => issues.push((
+                topic_of(0),
+                "the goal does not pass exactly through the leg's first and last samples".into(),
+            )),
+        }
+    }
+    report
+        .goal_issues
+        .extend(issues.into_iter().map(|(topic, what)| GoalIssue {
+            leg: id,
+            topic,
+            what,
+        }));
+    Ok(())
+}
+
+/// The first joint whose acceleration on the cubic Hermite segments through `ramp` exceeds
+/// `accel` (rad/s², per robot and joint), in words.
+fn accel_excess(ramp: &[TimedState], accel: &[[f64; 6]; 2]) -> Option<String> {
+    for w in ramp.windows(2) {
+        let h = w[1].ns.saturating_sub(w[0].ns) as f64 * 1e-9;
+        for r in 0..2 {
+            for j in 0..6 {
+                let (a0, a1) = hermite_end_accels(
+                    w[0].q[r][j],
+                    w[0].qdot[r][j],
+                    w[1].q[r][j],
+                    w[1].qdot[r][j],
+                    h,
+                );
+                let a = a0.abs().max(a1.abs());
+                if !(a <= accel[r][j]) {
+                    return Some(format!(
+                        "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
+                        w[0].t(),
+                        r + 1,
+                        accel[r][j]
+                    ));
+                }
+            }
+        }
+    }
+    None
 }

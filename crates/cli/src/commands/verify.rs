@@ -48,6 +48,23 @@ pub(crate) fn verify_plan(
     rate: f64,
 ) -> anyhow::Result<VerifyReport> {
     let r = raffaello_mapper::verify::verify_plan(plan, facility, rate)?;
+    // A goal the controller would refuse is a violation too: constraint "goal TOPIC: what",
+    // at the plan time the goal is sent, value 0.
+    let goal_rows = r.goal_issues.iter().map(|g| {
+        let t = plan
+            .legs
+            .iter()
+            .find(|l| l.record.summary.id == g.leg)
+            .and_then(|l| l.goals.first())
+            .map_or(0.0, |x| x.start_ns as f64 * 1e-9);
+        ViolationRow {
+            leg: g.leg,
+            t,
+            between_samples: false,
+            constraint: format!("goal {}: {}", g.topic, g.what),
+            value: 0.0,
+        }
+    });
     Ok(VerifyReport {
         violations: r
             .violations
@@ -59,6 +76,7 @@ pub(crate) fn verify_plan(
                 constraint: v.violation.check.label(),
                 value: v.violation.value,
             })
+            .chain(goal_rows)
             .collect(),
         states: r.states,
         proved_states: r.proved_states,

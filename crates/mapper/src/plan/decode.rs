@@ -7,9 +7,10 @@ use std::path::Path;
 
 use gp12_kin::Joints;
 
+use super::goals::COMBINED_TOPIC;
 use super::{
-    foxglove, joint_names, JointState, JointTrajectory, LegRecord, PlanError, RunRecord,
-    ValidationRecord, RUN_RECORD_FORMAT,
+    foxglove, joint_names, GoalSettings, GoalShape, JointState, JointTrajectory, LegRecord,
+    PlanError, RunRecord, ValidationRecord, RUN_RECORD_FORMAT,
 };
 use crate::facility::Robot;
 
@@ -26,8 +27,20 @@ pub struct ReadLeg {
     pub samples: Vec<ReadSample>,
     /// Its `/raffaello/validation` record, if present.
     pub validation: Option<ValidationRecord>,
-    /// Its trajectories `[GP12₁, GP12₂]`.
-    pub trajectories: [JointTrajectory; 2],
+    /// Its goals: `[GP12₁, GP12₂]` per robot, or the one combined goal
+    /// ([`RunRecord::goals`](super::RunRecord::goals)).
+    pub goals: Vec<ReadGoal>,
+}
+
+/// One goal read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadGoal {
+    /// Its topic.
+    pub topic: String,
+    /// Plan time it is sent at (the start of the leg's ramp-in), ns.
+    pub start_ns: u64,
+    /// The message.
+    pub trajectory: JointTrajectory,
 }
 
 /// A plan read back from MCAP bytes.
@@ -88,7 +101,7 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
     let chunks = mcap::read::Summary::read(bytes)?
         .map(|s| s.chunk_indexes.len())
         .unwrap_or(0);
-    let decoded = messages(bytes)?;
+    let decoded = messages(bytes, &record.goals)?;
     let messages = decoded.counts.clone();
     let legs = legs(decoded)?;
     Ok(Plan {
@@ -128,7 +141,9 @@ fn metadata(bytes: &[u8]) -> Result<(RunRecord, String, String), PlanError> {
 struct Decoded {
     /// Per robot: (plan time ns, q, q̇) of each joint state.
     states: [Vec<(u64, Joints, Joints)>; 2],
-    trajectories: [Vec<JointTrajectory>; 2],
+    /// Goals per goal topic: GP12₁, GP12₂, combined.
+    goals: [Vec<ReadGoal>; 3],
+    goal_settings: GoalSettings,
     records: Vec<LegRecord>,
     validations: Vec<ValidationRecord>,
     /// Messages per topic.
@@ -136,10 +151,15 @@ struct Decoded {
 }
 
 /// Decode every message, checking names, stamps and the order of log times per topic.
-fn messages(bytes: &[u8]) -> Result<Decoded, PlanError> {
+fn messages(bytes: &[u8], goal_settings: &GoalSettings) -> Result<Decoded, PlanError> {
     let names = Robot::BOTH.map(joint_names);
+    let goal_names = [
+        goal_settings.goal_names(Some(Robot::Camera)),
+        goal_settings.goal_names(Some(Robot::Target)),
+        goal_settings.goal_names(None),
+    ];
     let mut states: [Vec<(u64, Joints, Joints)>; 2] = [Vec::new(), Vec::new()];
-    let mut trajectories: [Vec<JointTrajectory>; 2] = [Vec::new(), Vec::new()];
+    let mut goals: [Vec<ReadGoal>; 3] = Default::default();
     let mut records = Vec::new();
     let mut validations = Vec::new();
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
@@ -177,14 +197,22 @@ fn messages(bytes: &[u8]) -> Result<Decoded, PlanError> {
                 let qd = joints(&m.velocity, topic, seq, "velocity")?;
                 states[r].push((msg.log_time, q, qd));
             }
-            "/gp12_1/joint_trajectory" | "/gp12_2/joint_trajectory" => {
-                let r = usize::from(topic == "/gp12_2/joint_trajectory");
+            "/gp12_1/joint_trajectory" | "/gp12_2/joint_trajectory" | COMBINED_TOPIC => {
+                let g = match topic {
+                    "/gp12_1/joint_trajectory" => 0,
+                    "/gp12_2/joint_trajectory" => 1,
+                    _ => 2,
+                };
                 let m = JointTrajectory::decode(data)
                     .map_err(|e| message_error(topic, seq, e.to_string()))?;
-                if m.joint_names.as_slice() != names[r].as_slice() {
+                if m.joint_names.as_slice() != goal_names[g].as_slice() {
                     return Err(message_error(topic, seq, "unexpected joint names"));
                 }
-                trajectories[r].push(m);
+                goals[g].push(ReadGoal {
+                    topic: topic.to_string(),
+                    start_ns: msg.log_time,
+                    trajectory: m,
+                });
             }
             "/raffaello/leg" => records.push(
                 serde_json::from_slice::<LegRecord>(data)
@@ -209,7 +237,8 @@ fn messages(bytes: &[u8]) -> Result<Decoded, PlanError> {
     }
     Ok(Decoded {
         states,
-        trajectories,
+        goals,
+        goal_settings: *goal_settings,
         records,
         validations,
         counts,
@@ -221,7 +250,8 @@ fn messages(bytes: &[u8]) -> Result<Decoded, PlanError> {
 fn legs(decoded: Decoded) -> Result<Vec<ReadLeg>, PlanError> {
     let Decoded {
         states,
-        trajectories,
+        goals,
+        goal_settings,
         records,
         validations,
         ..
@@ -233,15 +263,32 @@ fn legs(decoded: Decoded) -> Result<Vec<ReadLeg>, PlanError> {
             states[1].len()
         )));
     }
-    if records.len() != trajectories[0].len() || records.len() != trajectories[1].len() {
-        return Err(PlanError::Structure(
-            "one trajectory per robot and leg expected".into(),
-        ));
+    let per_leg: &[usize] = match goal_settings.shape {
+        GoalShape::PerRobot => &[0, 1],
+        GoalShape::Combined => &[2],
+    };
+    for (g, list) in goals.iter().enumerate() {
+        let expected = if per_leg.contains(&g) {
+            records.len()
+        } else {
+            0
+        };
+        if list.len() != expected {
+            return Err(PlanError::Structure(format!(
+                "{} goals on {}, expected {expected} (one per leg, {:?} goals)",
+                list.len(),
+                [
+                    "/gp12_1/joint_trajectory",
+                    "/gp12_2/joint_trajectory",
+                    COMBINED_TOPIC
+                ][g],
+                goal_settings.shape
+            )));
+        }
     }
     let mut legs = Vec::with_capacity(records.len());
     let mut next = 0usize;
-    let [traj1, traj2] = trajectories;
-    let mut traj_iter = [traj1.into_iter(), traj2.into_iter()];
+    let mut goal_iter = goals.map(|g| g.into_iter());
     for record in records {
         let [a, b] = record.sample_range;
         if a != next || b < a || b >= states[0].len() || b - a + 1 != record.samples {
@@ -277,13 +324,15 @@ fn legs(decoded: Decoded) -> Result<Vec<ReadLeg>, PlanError> {
             .iter()
             .find(|v| v.leg == record.summary.id)
             .cloned();
-        let t1 = traj_iter[0].next().unwrap_or_default();
-        let t2 = traj_iter[1].next().unwrap_or_default();
+        let goals = per_leg
+            .iter()
+            .filter_map(|&g| goal_iter[g].next())
+            .collect();
         legs.push(ReadLeg {
             record,
             samples,
             validation,
-            trajectories: [t1, t2],
+            goals,
         });
     }
     if next != states[0].len() {

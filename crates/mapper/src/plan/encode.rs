@@ -8,13 +8,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::json;
 
+use super::goals::{self, GoalShape};
 use super::scene::ROBOT_COLORS;
 use super::{
     base_frame, ee_frame, foxglove, joint_names, joint_state_schema, joint_trajectory_schema,
-    link_frame, sha256_hex, to_ns, Header, JointState, JointTrajectory, JointTrajectoryPoint,
-    LegRecord, PlanError, PlanInput, PlanLeg, PlanSample, Scene, Shape, ShapeKind, Stamp,
-    ValidationRecord, JOINT_STATE, JOINT_TRAJECTORY, TOPICS, WORLD_FRAME,
+    link_frame, sha256_hex, to_ns, Header, JointState, LegRecord, PlanError, PlanInput, PlanLeg,
+    PlanSample, Scene, Shape, ShapeKind, Stamp, ValidationRecord, JOINT_STATE, JOINT_TRAJECTORY,
+    TOPICS, WORLD_FRAME,
 };
+use crate::constraints::TimedState;
 use crate::facility::Robot;
 use crate::leg::Hemisphere;
 
@@ -35,10 +37,26 @@ fn check_input(input: &PlanInput) -> Result<(), PlanError> {
     if !(gap.is_finite() && gap >= 0.0) {
         return bad(0, format!("leg gap must be ≥ 0 s, is {gap}"));
     }
+    if let Err(e) = input.record.goals.validate() {
+        return bad(0, e.to_string());
+    }
+    for (k, w) in input.legs.windows(2).enumerate() {
+        let need = w[0].session.ramp_out.duration_ns + w[1].session.ramp_in.duration_ns;
+        if to_ns(gap) < need {
+            return bad(
+                input.legs[k + 1].summary.id,
+                format!(
+                    "leg gap {gap} s is shorter than the ramps on either side of it ({} s)",
+                    need as f64 * 1e-9
+                ),
+            );
+        }
+    }
     let mut ids = std::collections::BTreeSet::new();
     for PlanLeg {
         summary: leg,
         samples,
+        session,
         ..
     } in &input.legs
     {
@@ -47,6 +65,18 @@ fn check_input(input: &PlanInput) -> Result<(), PlanError> {
         }
         if samples.is_empty() {
             return bad(leg.id, "no samples".into());
+        }
+        let (first, last) = (&samples[0], &samples[samples.len() - 1]);
+        if session.ramp_in.points.len() < 2 || session.ramp_out.points.len() < 2 {
+            return bad(leg.id, "a ramp with fewer than 2 points".into());
+        }
+        if session.ramp_in.join() != (first.q, first.qdot)
+            || session.ramp_out.join() != (last.q, last.qdot)
+        {
+            return bad(
+                leg.id,
+                "the ramps do not join the leg's first and last samples".into(),
+            );
         }
         let mut prev = f64::NEG_INFINITY;
         for (k, s) in samples.iter().enumerate() {
@@ -110,7 +140,14 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     let mut w = PlanWriter::new(&input.record.tool)?;
     // Metadata first, so a streaming reader sees them before the messages.
     w.metadata(input)?;
-    let mut start = 0.0f64;
+    // Plan time 0 is the start of the first leg's ramp-in.
+    let mut start = input
+        .legs
+        .first()
+        .map_or(0.0, |l| {
+            l.session.ramp_in.duration_ns as f64 * 1e-9 - l.samples[0].t
+        })
+        .max(0.0);
     let mut sample_index = 0usize;
     for leg in &input.legs {
         w.leg(input, leg, start, sample_index)?;
@@ -127,14 +164,15 @@ const TF: usize = 4;
 const FACILITY: usize = 5;
 const LEG: usize = 6;
 const VALIDATION: usize = 7;
+const COMBINED: usize = 8;
 
 /// The MCAP writer with the plan's channels and per-topic sequence numbers.
 struct PlanWriter {
     w: mcap::Writer<Cursor<Vec<u8>>>,
     /// Channel id per topic, in [`TOPICS`] order.
-    channels: [u16; 8],
-    seq: [u32; 8],
-    counts: [u64; 8],
+    channels: [u16; 9],
+    seq: [u32; 9],
+    counts: [u64; 9],
     names: [[String; 6]; 2],
     frames: FrameIds,
 }
@@ -199,16 +237,17 @@ impl PlanWriter {
             (sc, "json"),
             (lg, "json"),
             (va, "json"),
+            (jt, "cdr"),
         ];
-        let mut channels = [0u16; 8];
+        let mut channels = [0u16; 9];
         for (k, (schema, encoding)) in schema_and_encoding.into_iter().enumerate() {
             channels[k] = w.add_channel(schema, TOPICS[k], encoding, &none)?;
         }
         Ok(Self {
             w,
             channels,
-            seq: [0; 8],
-            counts: [0; 8],
+            seq: [0; 9],
+            counts: [0; 9],
             names: Robot::BOTH.map(joint_names),
             frames: FrameIds::new(),
         })
@@ -257,8 +296,9 @@ impl PlanWriter {
     }
 
     /// One leg starting at plan time `start` s, its first sample the `sample_index`-th on the
-    /// joint-state topics: the leg record and both trajectories at the first sample, per
-    /// sample the joint states, `/tf` and (where due) `/facility`, the validation at the last.
+    /// joint-state topics: the goal(s) at the start of its ramp-in, the leg record at the first
+    /// sample, per sample the joint states, `/tf` and (where due) `/facility`, the validation
+    /// at the last.
     fn leg(
         &mut self,
         input: &PlanInput,
@@ -277,29 +317,8 @@ impl PlanWriter {
             start_ns,
         };
         let leg_ns = stamp_of(&leg.samples[0]);
+        self.goals(input, leg, start_ns)?;
         self.emit(LEG, leg_ns, &json_bytes(&record, 1024)?)?;
-        for robot in Robot::BOTH {
-            let r = robot.index();
-            let traj = JointTrajectory {
-                header: Header {
-                    stamp: Stamp::from_nanos(leg_ns),
-                    frame_id: String::new(),
-                },
-                joint_names: self.names[r].to_vec(),
-                points: leg
-                    .samples
-                    .iter()
-                    .map(|s| JointTrajectoryPoint {
-                        positions: s.q[r].to_vec(),
-                        velocities: s.qdot[r].to_vec(),
-                        accelerations: Vec::new(),
-                        effort: Vec::new(),
-                        time_from_start: Stamp::from_nanos(stamp_of(s) - leg_ns),
-                    })
-                    .collect(),
-            };
-            self.emit(JOINT_TRAJECTORY_TOPICS[r], leg_ns, &traj.encode())?;
-        }
         let scene = &input.scene[match leg.summary.hemisphere {
             Hemisphere::North => 0,
             Hemisphere::South => 1,
@@ -335,6 +354,40 @@ impl PlanWriter {
             stamp_of(&leg.samples[n - 1]),
             &json_bytes(&v, 1024)?,
         )
+    }
+
+    /// The goal(s) of one leg, at the start of its ramp-in: ramp-in, leg, ramp-out, shaped for
+    /// the run's controller ([`goals`]).
+    fn goals(&mut self, input: &PlanInput, leg: &PlanLeg, start_ns: u64) -> Result<(), PlanError> {
+        let settings = &input.record.goals;
+        let states = session_states(leg, start_ns);
+        let [ramp_in, samples, ramp_out] = [&states.0, &states.1, &states.2];
+        let goal = goals::goal_states(
+            leg.summary.id,
+            ramp_in,
+            samples,
+            ramp_out,
+            settings.controller.point_limit(),
+        )
+        .map_err(|e| PlanError::Input {
+            leg: leg.summary.id,
+            reason: e.to_string(),
+        })?;
+        let goal_ns = goal[0].ns;
+        let messages = goals::goal_messages(settings, &goal);
+        match settings.shape {
+            GoalShape::PerRobot => {
+                for (r, m) in messages.iter().enumerate() {
+                    self.emit(JOINT_TRAJECTORY_TOPICS[r], goal_ns, &m.encode())?;
+                }
+            }
+            GoalShape::Combined => {
+                for m in &messages {
+                    self.emit(COMBINED, goal_ns, &m.encode())?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The JSON payloads of each sample: `/tf`, and `/facility` at the leg's first sample and
@@ -400,6 +453,33 @@ impl PlanWriter {
             },
         ))
     }
+}
+
+/// The timed states of a leg's ramp-in, samples and ramp-out in plan time (the leg starting
+/// at `start_ns`); the ramps share their join with the samples.
+pub(super) fn session_states(
+    leg: &PlanLeg,
+    start_ns: u64,
+) -> (Vec<TimedState>, Vec<TimedState>, Vec<TimedState>) {
+    let samples: Vec<TimedState> = leg
+        .samples
+        .iter()
+        .map(|s| TimedState {
+            ns: start_ns + to_ns(s.t),
+            q: s.q,
+            qdot: s.qdot,
+        })
+        .collect();
+    let place = |ramp: &crate::session::Ramp, join_ns: u64| -> Vec<TimedState> {
+        let t0 = crate::session::ramp_start_ns(ramp, join_ns);
+        crate::session::ramp_states(ramp)
+            .into_iter()
+            .map(|s| TimedState { ns: t0 + s.ns, ..s })
+            .collect()
+    };
+    let ramp_in = place(&leg.session.ramp_in, samples[0].ns);
+    let ramp_out = place(&leg.session.ramp_out, samples[samples.len() - 1].ns);
+    (ramp_in, samples, ramp_out)
 }
 
 /// The `/tf` payload of one sample and its `/facility` payload, if it has one.

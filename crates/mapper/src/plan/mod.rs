@@ -39,14 +39,16 @@ mod cdr;
 mod decode;
 mod encode;
 mod foxglove;
+pub mod goals;
 mod record;
 mod ros2;
 mod scene;
 
 pub use crate::constraints::to_ns;
 pub use cdr::{CdrError, CdrReader, CdrWriter};
-pub use decode::{read, read_file, Plan, ReadLeg, ReadSample};
+pub use decode::{read, read_file, Plan, ReadGoal, ReadLeg, ReadSample};
 pub use encode::{encode, EncodeSummary};
+pub use goals::{Controller, GoalSettings, GoalShape};
 pub use record::{LampRecord, MissionRecord, RunRecord, SkippedPiece, RUN_RECORD_FORMAT};
 pub use ros2::{
     joint_state_schema, joint_trajectory_schema, Header, JointState, JointTrajectory,
@@ -65,10 +67,11 @@ use crate::facility::Robot;
 use crate::leg::{Hemisphere, Scaling};
 use crate::optimise::legs::{LegStatus, MotionSummary};
 use crate::placement::X;
+use crate::session::LegSession;
 use crate::validation::ValidationReport;
 
 /// Topic names, in the order their channels are registered.
-pub const TOPICS: [&str; 8] = [
+pub const TOPICS: [&str; 9] = [
     "/gp12_1/joint_states",
     "/gp12_2/joint_states",
     "/gp12_1/joint_trajectory",
@@ -77,6 +80,7 @@ pub const TOPICS: [&str; 8] = [
     "/facility",
     "/raffaello/leg",
     "/raffaello/validation",
+    goals::COMBINED_TOPIC,
 ];
 
 /// Frame id of the room (ground frame {G}).
@@ -241,6 +245,9 @@ pub struct PlanLeg {
     pub validation: ValidationReport,
     /// Samples in time order.
     pub samples: Vec<PlanSample>,
+    /// Its ramps from and to rest ([`crate::session`]): the ramp-in ends at the first sample,
+    /// the ramp-out starts at the last.
+    pub session: LegSession,
 }
 
 /// Everything the writer needs.

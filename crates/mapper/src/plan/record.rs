@@ -3,15 +3,15 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::InputRecord;
+use super::{GoalSettings, InputRecord};
 use crate::envelope::EnvelopeSettings;
 use crate::optimise::legs::{LegStatus, SolveSettings};
 use crate::preprocess::PreprocessSettings;
 
 /// Version of the [`RunRecord`] layout. A plan with another version (or none: plans written
 /// before the record was typed) is refused by [`read`](super::read) with a message that says
-/// so.
-pub const RUN_RECORD_FORMAT: u32 = 1;
+/// so. Version 2: goals with ramps, shaped per controller ([`RunRecord::goals`]).
+pub const RUN_RECORD_FORMAT: u32 = 2;
 
 /// Everything about a run that is not a leg: the tool, its inputs, the settings, the gap
 /// between legs and the pieces left out.
@@ -36,8 +36,16 @@ pub struct RunRecord {
     /// Hosting-envelope settings.
     #[serde(default)]
     pub envelope: EnvelopeSettings,
-    /// Pause between legs in facility time, s (≥ 0).
+    /// Pause between legs in facility time, s (≥ 0): from the last sample of a leg to the first
+    /// of the next. The ramp-out of the one and the ramp-in of the other lie in it.
     pub leg_gap_s: f64,
+    /// The leg gap asked for, when the ramps needed a longer one ([`RunRecord::leg_gap_s`]
+    /// then is the grown gap). Absent when the gap is as asked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg_gap_requested_s: Option<f64>,
+    /// The controller the goals are shaped for and how they are cut.
+    #[serde(default)]
+    pub goals: GoalSettings,
     /// Pieces of the mission left out of the plan, in mission order.
     pub skipped: Vec<SkippedPiece>,
     /// The lamp pose, when a search chose it ([`crate::lamp::search`]; the facility record

@@ -6,8 +6,10 @@
 //! (`accel_rad_s2` of each robot) and checks them with the same continuous-time check as the
 //! legs ([`check_motion`]: limits, speeds, room, robot–robot, lamp, in the leg's hemisphere)
 //! at the controller rate. A ramp that violates anything is planned again shorter (its rest
-//! point closer to the leg); if no duration the acceleration limits allow is safe, the leg has
-//! no session and the error says why. No unsafe ramp is ever returned.
+//! point closer to the leg) or longer; if none is safe, the ramp joins the leg one sample
+//! further in (the samples outside the join leave the plan, see [`leg_session`]); if no join
+//! within [`MAX_TRIM_SAMPLES`] is safe, the leg has no session and the error says why. No
+//! unsafe ramp is ever returned.
 //!
 //! The rest states are where whatever moves the robots between legs starts and ends:
 //! [`LegSession::rest_before`] (the start of the ramp-in) and [`LegSession::rest_after`] (the
@@ -19,8 +21,7 @@ use gp12_kin::Joints;
 use thiserror::Error;
 
 use crate::constraints::{
-    check_motion, CollisionModel, ConstraintError, Constraints, MotionViolation,
-    TimedState,
+    check_motion, CollisionModel, ConstraintError, Constraints, MotionViolation, TimedState,
 };
 use crate::facility::Facility;
 use crate::leg::Hemisphere;
@@ -105,28 +106,79 @@ pub struct LegEnd {
     pub qdot: [Joints; 2],
 }
 
-/// The ramps of leg `leg` (plan id, for errors) on `hemisphere`, whose first and last states
-/// are `first` and `last`, planned within `facility`'s acceleration limits and checked at
+/// Most samples [`leg_session`] drops at either end of a leg to find a safe join.
+pub const MAX_TRIM_SAMPLES: usize = 8;
+
+/// A leg's session and the samples dropped to find safe joins.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrimmedSession {
+    /// The ramps.
+    pub session: LegSession,
+    /// Samples dropped at the start and at the end of the leg: the ramp-in joins sample
+    /// `trim[0]`, the ramp-out sample `n − 1 − trim[1]`.
+    pub trim: [usize; 2],
+}
+
+/// The ramps of leg `leg` (plan id, for errors) on `hemisphere`, whose states are `states`
+/// (every sample, in order), planned within `facility`'s acceleration limits and checked at
 /// `rate_hz` (see the module docs).
+///
+/// A leg the envelope or the slicer cut where a constraint binds starts or ends on that
+/// constraint, moving away from it (or towards it): no ramp with a continuous rate can join
+/// it there without crossing the constraint. Then the ramp joins a later first sample (an
+/// earlier last one), up to [`MAX_TRIM_SAMPLES`] in, and the samples outside the joins are
+/// dropped from the leg ([`TrimmedSession::trim`]); the samples kept are untouched.
 ///
 /// # Errors
 ///
 /// [`SessionError`]: no ramp within the limits, constraints that cannot be set up, or no safe
-/// ramp.
+/// ramp within [`MAX_TRIM_SAMPLES`] of either end (or fewer than 2 samples left).
 pub fn leg_session(
     facility: &Facility,
     hemisphere: Hemisphere,
     leg: usize,
-    first: &LegEnd,
-    last: &LegEnd,
+    states: &[LegEnd],
     rate_hz: f64,
-) -> Result<LegSession, SessionError> {
+) -> Result<TrimmedSession, SessionError> {
     let c = Constraints::new(facility, hemisphere, CollisionModel::default())
         .map_err(|error| SessionError::Constraint { leg, error })?;
     let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
-    let ramp_in = safe_ramp(&c, RampKind::In, first, &accel, leg, rate_hz)?;
-    let ramp_out = safe_ramp(&c, RampKind::Out, last, &accel, leg, rate_hz)?;
-    Ok(LegSession { ramp_in, ramp_out })
+    let n = states.len();
+    let max_trim = MAX_TRIM_SAMPLES.min(n.saturating_sub(2));
+    let mut first_error = None;
+    let mut ramp_in = None;
+    for k in 0..=max_trim {
+        match safe_ramp(&c, RampKind::In, &states[k], &accel, leg, rate_hz) {
+            Ok(r) => {
+                ramp_in = Some((k, r));
+                break;
+            }
+            Err(e @ SessionError::Unsafe { .. }) => {
+                first_error.get_or_insert(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let Some((k_in, ramp_in)) = ramp_in else {
+        return Err(first_error.expect("at least one join was tried"));
+    };
+    let mut first_error = None;
+    let max_out = max_trim.min(n.saturating_sub(2 + k_in));
+    for k in 0..=max_out {
+        match safe_ramp(&c, RampKind::Out, &states[n - 1 - k], &accel, leg, rate_hz) {
+            Ok(ramp_out) => {
+                return Ok(TrimmedSession {
+                    session: LegSession { ramp_in, ramp_out },
+                    trim: [k_in, k],
+                })
+            }
+            Err(e @ SessionError::Unsafe { .. }) => {
+                first_error.get_or_insert(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(first_error.expect("at least one join was tried"))
 }
 
 /// The ramps of a leg planned on the acceleration limits alone, not checked against the
@@ -142,10 +194,11 @@ pub fn leg_session_unchecked(
     first: &LegEnd,
     last: &LegEnd,
 ) -> Result<LegSession, SessionError> {
-    let plan = |kind, end: &LegEnd| {
-        ramp::plan(kind, &end.q, &end.qdot, accel, MIN_RAMP_S)
-            .map_err(|error| SessionError::Ramp { leg, kind, error })
-    };
+    let plan =
+        |kind, end: &LegEnd| {
+            ramp::plan(kind, &end.q, &end.qdot, accel, MIN_RAMP_S)
+                .map_err(|error| SessionError::Ramp { leg, kind, error })
+        };
     Ok(LegSession {
         ramp_in: plan(RampKind::In, first)?,
         ramp_out: plan(RampKind::Out, last)?,

@@ -279,7 +279,10 @@ mod tests {
 
     fn state() -> ([Joints; 2], [Joints; 2]) {
         (
-            [[0.1, -0.2, 0.3, 0.4, -0.5, 0.6], [1.0, 0.5, -0.5, 0.0, 0.2, -1.0]],
+            [
+                [0.1, -0.2, 0.3, 0.4, -0.5, 0.6],
+                [1.0, 0.5, -0.5, 0.0, 0.2, -1.0],
+            ],
             [
                 [4e-3, -2e-3, 1e-3, 9e-3, 0.0, -5e-3],
                 [-1e-3, 3e-3, 0.0, 2e-3, -7e-3, 1e-3],
@@ -320,7 +323,13 @@ mod tests {
         assert!(r.duration_s() >= 3.0, "{}", r.duration_s());
         // One step when asked for the shortest.
         let (q0, v0) = state();
-        assert_eq!(plan(RampKind::In, &q0, &v0, &acc, 0.0).unwrap().points.len(), 2);
+        assert_eq!(
+            plan(RampKind::In, &q0, &v0, &acc, 0.0)
+                .unwrap()
+                .points
+                .len(),
+            2
+        );
         let peak = r.hermite_peak_accel();
         assert!(peak[0][3] <= 1.0 && peak[0][3] > 0.5, "{peak:?}");
         v[0][3] = 100.0;
