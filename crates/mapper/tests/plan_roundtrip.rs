@@ -55,6 +55,7 @@ fn sample(t: f64, phase: f64) -> PlanSample {
 fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
     let mut validation = ValidationReport::default();
     validation.target_frame.position_abs_m = 1e-12 * id as f64;
+    let samples: Vec<PlanSample> = (0..n).map(|k| sample(k as f64 * dt, id as f64)).collect();
     PlanLeg {
         summary: LegSummary {
             id,
@@ -79,7 +80,21 @@ fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
             solve_time_s: None,
         },
         validation,
-        samples: (0..n).map(|k| sample(k as f64 * dt, id as f64)).collect(),
+        samples: samples.clone(),
+        session: raffaello_mapper::session::leg_session_unchecked(
+            &Facility::raffaello().robots.map(|r| r.accel_rad_s2),
+            id,
+            &end(&samples[0]),
+            &end(&samples[n - 1]),
+        )
+        .unwrap(),
+    }
+}
+
+fn end(s: &PlanSample) -> raffaello_mapper::session::LegEnd {
+    raffaello_mapper::session::LegEnd {
+        q: s.q,
+        qdot: s.qdot,
     }
 }
 
@@ -102,6 +117,8 @@ fn input() -> PlanInput {
             solve: SolveSettings::default(),
             envelope: Default::default(),
             leg_gap_s: 5.0,
+            leg_gap_requested_s: None,
+            goals: Default::default(),
             skipped: vec![],
             lamp: Some(plan::LampRecord {
                 chosen_by: "--lamp auto".into(),

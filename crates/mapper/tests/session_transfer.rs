@@ -12,7 +12,7 @@ use raffaello_mapper::leg::Hemisphere;
 use raffaello_mapper::mission::itokawa;
 use raffaello_mapper::run::{self, MapSettings};
 use raffaello_mapper::session::{
-    plan_transfer, Route, Transfer, TransferError, TransferSettings, DEFAULT_ACCEL_RAD_S2, PARK,
+    plan_transfer, Route, Transfer, TransferError, TransferSettings, PARK,
 };
 
 type Config = [[f64; 6]; 2];
@@ -68,11 +68,11 @@ fn assert_rest_to_rest(t: &Transfer, a: &Config, b: &Config) {
 
 /// Speeds at every state within min(0.5 · speed, speed − δ_θ̇) of the facility, and the
 /// acceleration between consecutive states (change of rate over the interval) within the
-/// default limits; returns the largest fractions of both limits.
+/// facility's limits; returns the largest fractions of both limits.
 fn assert_within_limits(f: &Facility, t: &Transfer) -> (f64, f64) {
     let (mut v_max, mut a_max) = (0.0f64, 0.0f64);
     for (r, mount) in f.robots.iter().enumerate() {
-        for (j, &a_lim) in DEFAULT_ACCEL_RAD_S2.iter().enumerate() {
+        for (j, &a_lim) in mount.accel_rad_s2.iter().enumerate() {
             let v_lim =
                 (0.5 * mount.speed_rad_s[j]).min(mount.speed_rad_s[j] - f.margins.theta_dot_rad_s);
             for s in &t.states {
@@ -281,10 +281,6 @@ fn what_cannot_be_flown_is_a_typed_error() {
     for bad in [
         TransferSettings {
             speed_fraction: 0.0,
-            ..TransferSettings::default()
-        },
-        TransferSettings {
-            accel_rad_s2: [[1.0, 1.0, f64::NAN, 1.0, 1.0, 1.0]; 2],
             ..TransferSettings::default()
         },
         TransferSettings {

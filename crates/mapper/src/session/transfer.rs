@@ -1,7 +1,7 @@
 //! Transfers between legs: a joint-space motion of both robots (12 joints) from rest at the
 //! configuration A that ends leg k to rest at the configuration B that starts leg k + 1,
 //! collision-free in the room, within joint limits, a stated fraction of the joint speeds and
-//! stated joint accelerations.
+//! the facility's joint acceleration limits (`accel_rad_s2` of each robot).
 //!
 //! # Algorithm
 //!
@@ -78,11 +78,6 @@ const SCREEN_STEP_RAD: f64 = 0.05;
 /// How far the RRT's sampling box reaches beyond A, B and the park configuration, rad.
 const BOX_WIDENING_RAD: f64 = 1.5;
 
-/// Default joint acceleration limits of both robots, rad/s² (S, L, U, R, B, T): a
-/// conservative assumption (Yaskawa publishes no GP12 joint accelerations; these are well
-/// below what the arm does at full payload), until the facility states its own.
-pub const DEFAULT_ACCEL_RAD_S2: Joints = [1.5, 1.5, 1.5, 3.0, 3.0, 3.0];
-
 /// The park configuration `[GP12₁, GP12₂]`, rad (S, L, U, R, B, T in the thesis sign
 /// convention): a detour waypoint and the configuration of the mock-up face swap. Both robots
 /// L −10°, U 0, B −70°, R = T = 0 (upper arm leaning back, flange pointing down in front of the
@@ -114,9 +109,6 @@ pub struct TransferSettings {
     /// Fraction of each joint's facility speed a transfer may use, in (0, 1]; the speed is
     /// also kept below the speed row's limit `speed − δ_θ̇`. Default 0.5.
     pub speed_fraction: f64,
-    /// Joint acceleration limits `[GP12₁, GP12₂]`, rad/s², each > 0. Default
-    /// [`DEFAULT_ACCEL_RAD_S2`] for both.
-    pub accel_rad_s2: [Joints; 2],
     /// Spacing of the written states, s (> 0; rounded to whole ns). Default 0.1.
     pub sample_period_s: f64,
     /// Controller rate at which motions are checked between states, Hz. Default 250.
@@ -139,7 +131,6 @@ impl Default for TransferSettings {
     fn default() -> Self {
         TransferSettings {
             speed_fraction: 0.5,
-            accel_rad_s2: [DEFAULT_ACCEL_RAD_S2; 2],
             sample_period_s: 0.1,
             rate_hz: 250.0,
             swap_hold_s: 120.0,
@@ -160,14 +151,6 @@ impl TransferSettings {
         let bad = |field| Err(TransferError::Settings(field));
         if !(self.speed_fraction > 0.0 && self.speed_fraction <= 1.0) {
             return bad("speed_fraction");
-        }
-        if !self
-            .accel_rad_s2
-            .iter()
-            .flatten()
-            .all(|a| a.is_finite() && *a > 0.0)
-        {
-            return bad("accel_rad_s2");
         }
         if !(self.sample_period_s.is_finite() && self.sample_period_s >= 1e-3) {
             return bad("sample_period_s");
@@ -415,6 +398,8 @@ struct Planner<'s> {
     settings: &'s TransferSettings,
     /// Speed limit of each joint, rad/s.
     speed: [Joints; 2],
+    /// Acceleration limit of each joint (the facility's), rad/s².
+    accel: [Joints; 2],
     /// Lower and upper joint limits less the margin δ_θ, rad.
     lower: Config,
     upper: Config,
@@ -438,11 +423,16 @@ impl<'s> Planner<'s> {
         if !speed.iter().flatten().all(|v| *v > 0.0) {
             return Err(TransferError::Settings("speed_fraction"));
         }
+        let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
+        if !accel.iter().flatten().all(|a| a.is_finite() && *a > 0.0) {
+            return Err(TransferError::Settings("facility accel_rad_s2"));
+        }
         Ok(Planner {
             cons,
             face: hemisphere,
             settings,
             speed,
+            accel,
             lower: limits.map(|l| l.lower.map(|x| x + margin)),
             upper: limits.map(|l| l.upper.map(|x| x - margin)),
             period_ns: to_ns_span(settings.sample_period_s).max(1),
@@ -478,7 +468,7 @@ impl<'s> Planner<'s> {
         for ((dr, vr), ar) in delta
             .iter()
             .zip(&self.speed)
-            .zip(&self.settings.accel_rad_s2)
+            .zip(&self.accel)
         {
             for ((d, v), acc) in dr.iter().zip(vr).zip(ar) {
                 let by_speed = QUINTIC_PEAK_RATE * d.abs() / v;
@@ -533,7 +523,7 @@ impl<'s> Planner<'s> {
                     let (v0, v1) = (w[0].qdot[r][j], w[1].qdot[r][j]);
                     let a0 = (6.0 * dq - h * (4.0 * v0 + 2.0 * v1)) / (h * h);
                     let a1 = (-6.0 * dq + h * (2.0 * v0 + 4.0 * v1)) / (h * h);
-                    let lim = self.settings.accel_rad_s2[r][j];
+                    let lim = self.accel[r][j];
                     a0.abs() <= lim && a1.abs() <= lim
                 })
             })
