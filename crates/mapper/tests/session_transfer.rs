@@ -12,7 +12,8 @@ use raffaello_mapper::leg::Hemisphere;
 use raffaello_mapper::mission::itokawa;
 use raffaello_mapper::run::{self, MapSettings};
 use raffaello_mapper::session::{
-    plan_transfer, Route, Transfer, TransferError, TransferSettings, PARK,
+    gap_needed_s, plan_transfer, plan_transfers, Route, Transfer, TransferError, TransferSettings,
+    PARK,
 };
 
 type Config = [[f64; 6]; 2];
@@ -297,28 +298,34 @@ fn what_cannot_be_flown_is_a_typed_error() {
 
 #[test]
 fn every_gap_of_the_default_run_gets_a_transfer_that_passes() {
+    // From the rest after each leg's ramp-out to the rest before the next leg's ramp-in.
     let f = Facility::raffaello();
     let run = run::map(itokawa::mission(), &f, &MapSettings::for_facility(&f), None).unwrap();
-    let legs = &run.plan.legs;
+    let legs: Vec<_> = run
+        .plan
+        .legs
+        .iter()
+        .map(|l| (l.summary.hemisphere, l.session.clone()))
+        .collect();
     assert!(legs.len() >= 2);
-    let mut changes = 0;
-    for w in legs.windows(2) {
-        let (k, n) = (&w[0], &w[1]);
-        let a = k.samples.last().unwrap().q;
-        let b = n.samples.first().unwrap().q;
-        let (ha, hb) = (k.summary.hemisphere, n.summary.hemisphere);
-        let t = plan_transfer(
-            &run.facility,
-            (ha, a),
-            (hb, b),
-            &TransferSettings::default(),
-        )
-        .unwrap_or_else(|e| panic!("{} -> {}: {e}", k.summary.label, n.summary.label));
-        assert_rest_to_rest(&t, &a, &b);
-        assert_within_limits(&run.facility, &t);
-        assert_eq!(recheck(&run.facility, &t), 0, "{}", k.summary.label);
+    let transfers = plan_transfers(&run.facility, &legs, &TransferSettings::default());
+    assert_eq!(transfers.len(), legs.len() - 1);
+    let (mut changes, mut detours, mut longest) = (0, 0, 0.0f64);
+    for (k, t) in transfers.iter().enumerate() {
+        let t = t.as_ref().unwrap_or_else(|e| panic!("gap {k}: {e}"));
+        let ((ha, before), (hb, after)) = (&legs[k], &legs[k + 1]);
+        assert_rest_to_rest(t, &before.rest_after(), &after.rest_before());
+        assert_within_limits(&run.facility, t);
+        assert_eq!(recheck(&run.facility, t), 0, "gap {k}");
         assert_eq!(t.hold.is_some(), ha != hb);
         changes += usize::from(ha != hb);
+        detours += usize::from(t.routes.iter().any(|r| *r != Route::Straight));
+        let need = gap_needed_s(before, t, after);
+        let ramps = (before.ramp_out.duration_ns + after.ramp_in.duration_ns) as f64 * 1e-9;
+        assert!((need - ramps - t.duration_s()).abs() < 1e-9);
+        longest = longest.max(need);
     }
     assert!(changes > 0, "the default run changes hemisphere");
+    // The face swaps hold 120 s: those gaps need more than the default 10 s.
+    assert!(longest > 120.0, "{longest} {detours}");
 }

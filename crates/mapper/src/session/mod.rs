@@ -30,7 +30,8 @@ use crate::facility::Facility;
 use crate::leg::Hemisphere;
 pub use ramp::{Ramp, RampError, RampKind, RampPoint, MAX_RAMP_S, MIN_RAMP_S, RAMP_STEP_S};
 pub use transfer::{
-    check_transfer, plan_transfer, Route, Transfer, TransferError, TransferSettings, PARK,
+    check_transfer, gap_needed_s, plan_transfer, plan_transfers, Route, Transfer, TransferError,
+    TransferSettings, PARK,
 };
 
 /// A state of both robots at rest (rates 0): joint positions `[GP12₁, GP12₂]`, rad.

@@ -59,6 +59,7 @@
 //!   [`TransferError::NoRoute`].
 
 use gp12_kin::Joints;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -68,6 +69,7 @@ use crate::constraints::{
 };
 use crate::facility::{Facility, Robot};
 use crate::leg::Hemisphere;
+use crate::session::LegSession;
 
 /// Peak of `s'(τ)` of the quintic scaling (at τ = 1/2).
 const QUINTIC_PEAK_RATE: f64 = 15.0 / 8.0;
@@ -312,6 +314,38 @@ pub fn plan_transfer(
     Ok(transfer)
 }
 
+/// The transfers of every gap between consecutive legs, each from the rest after leg k's
+/// ramp-out ([`LegSession::rest_after`]) to the rest before leg k + 1's ramp-in
+/// ([`LegSession::rest_before`]); `legs` are the legs in plan order with their hemispheres.
+/// The gaps are planned in parallel (rayon), each on its own; the result is the same for any
+/// thread count.
+pub fn plan_transfers(
+    facility: &Facility,
+    legs: &[(Hemisphere, LegSession)],
+    settings: &TransferSettings,
+) -> Vec<Result<Transfer, TransferError>> {
+    legs.par_windows(2)
+        .map(|w| {
+            let (from, to) = (&w[0], &w[1]);
+            plan_transfer(
+                facility,
+                (from.0, from.1.rest_after()),
+                (to.0, to.1.rest_before()),
+                settings,
+            )
+        })
+        .collect()
+}
+
+/// The gap the plan needs between the last sample of a leg (`before`) and the first of the
+/// next (`after`) when `transfer` joins them: ramp-out, transfer and ramp-in, s.
+pub fn gap_needed_s(before: &LegSession, transfer: &Transfer, after: &LegSession) -> f64 {
+    let ns = before.ramp_out.duration_ns
+        + transfer.states.last().map_or(0, |s| s.ns)
+        + after.ramp_in.duration_ns;
+    ns as f64 * 1e-9
+}
+
 /// Checks `transfer` in `facility` at `rate_hz` with [`check_motion`]: the states up to the
 /// end of the hold with the face of [`Transfer::from`], the states from the start of the hold
 /// with that of [`Transfer::to`] (the hold is checked with both faces); all of them with the
@@ -465,11 +499,7 @@ impl<'s> Planner<'s> {
     fn line(&self, a: &Config, b: &Config, t0: u64) -> Vec<TimedState> {
         let delta: Config = std::array::from_fn(|r| std::array::from_fn(|j| b[r][j] - a[r][j]));
         let mut t_min: f64 = 0.0;
-        for ((dr, vr), ar) in delta
-            .iter()
-            .zip(&self.speed)
-            .zip(&self.accel)
-        {
+        for ((dr, vr), ar) in delta.iter().zip(&self.speed).zip(&self.accel) {
             for ((d, v), acc) in dr.iter().zip(vr).zip(ar) {
                 let by_speed = QUINTIC_PEAK_RATE * d.abs() / v;
                 let by_accel = (QUINTIC_PEAK_ACCEL * d.abs() / acc).sqrt();
