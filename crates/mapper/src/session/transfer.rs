@@ -42,9 +42,9 @@
 //! (sec. 2.3.2). The transfer then goes A → [`PARK`] (collision model with the old face), holds
 //! there [`TransferSettings::swap_hold_s`] seconds with both robots at rest while the face is
 //! swapped, and goes [`PARK`] → B with the new face. The park configuration is the swap
-//! configuration: GP12₁ turned away with its forearm raised, GP12₂ with its flange pointing
-//! down at about 1.1 m above the floor, clear of GP12₁, the lamp and the walls with either
-//! face mounted (checked by the tests), where a person reaches the mock-up.
+//! configuration: GP12₁ turned away from GP12₂, GP12₂ with its flange pointing down and the
+//! mock-up about 1.0 m above the floor, 0.8 m in front of its base, clear of GP12₁, the lamp
+//! and the walls with either face mounted (checked by the tests), where a person reaches it.
 //!
 //! # Guarantees and limits
 //!
@@ -57,6 +57,11 @@
 //! - Not optimal: routes stop at every waypoint, and the search is bounded
 //!   ([`TransferSettings::max_iterations`]); when no route passes the result is
 //!   [`TransferError::NoRoute`].
+//! - A state is written every [`TransferSettings::sample_period_s`] (0.1 s): a transfer of
+//!   more than 20 s of motion has more than 200 points, MotoROS2's goal limit; cutting it
+//!   into goals is the plan writer's job.
+//! - On the embedded run (12 legs, 11 gaps) nine gaps are straight lines of 1.7–4.7 s; the
+//!   two face swaps take 130 and 134 s (120 s of them the hold), found in 0.3 s for all gaps.
 
 use gp12_kin::Joints;
 use rayon::prelude::*;
@@ -84,7 +89,7 @@ const BOX_WIDENING_RAD: f64 = 1.5;
 /// convention): a detour waypoint and the configuration of the mock-up face swap. Both robots
 /// L −10°, U 0, B −70°, R = T = 0 (upper arm leaning back, flange pointing down in front of the
 /// wrist); GP12₁ turned S −90° (towards the north wall, away from GP12₂), GP12₂ S 0 (facing
-/// GP12₁, its mock-up about 1.1 m above the floor and 0.8 m in front of its base).
+/// GP12₁, its mock-up about 1.0 m above the floor and 0.8 m in front of its base).
 pub const PARK: [Joints; 2] = [
     [
         -core::f64::consts::FRAC_PI_2,
@@ -812,5 +817,38 @@ impl SplitMix64 {
     /// Uniform in [0, 1).
     fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_quintic_rests_at_both_ends_and_its_peaks_are_the_constants() {
+        assert_eq!(quintic(0.0), (0.0, 0.0));
+        assert_eq!(quintic(1.0), (1.0, 0.0));
+        let n = 200_000;
+        let (mut rate, mut accel) = (0.0f64, 0.0f64);
+        let h = 1.0 / n as f64;
+        for k in 0..n {
+            let (t0, t1) = (k as f64 * h, (k + 1) as f64 * h);
+            rate = rate.max(quintic(t0).1);
+            // s'' by a difference of s' (second order at the midpoint).
+            accel = accel.max(((quintic(t1).1 - quintic(t0).1) / h).abs());
+        }
+        assert!((rate - QUINTIC_PEAK_RATE).abs() < 1e-9, "{rate}");
+        assert!((accel - QUINTIC_PEAK_ACCEL).abs() < 1e-6, "{accel}");
+        assert!((QUINTIC_PEAK_ACCEL - 10.0 / 3f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_generator_is_the_published_splitmix64() {
+        // First outputs of SplitMix64 seeded with 0 (Vigna's reference implementation).
+        let mut g = SplitMix64(0);
+        assert_eq!(g.next(), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(g.next(), 0x6e78_9e6a_a1b9_65f4);
+        let u = SplitMix64(13).unit();
+        assert!((0.0..1.0).contains(&u));
     }
 }
