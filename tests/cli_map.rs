@@ -318,7 +318,20 @@ fn reencoded(
                     points: [fk(0).points, fk(1).points],
                 }
             })
-            .collect();
+            .collect::<Vec<plan::PlanSample>>();
+        // Ramps of the mutated ends, on the acceleration limits alone (verify checks them).
+        let end = |s: &plan::PlanSample| raffaello_mapper::session::LegEnd {
+            q: s.q,
+            qdot: s.qdot,
+        };
+        let accel = f.robots.clone().map(|r| r.accel_rad_s2);
+        let session = raffaello_mapper::session::leg_session_unchecked(
+            &accel,
+            l.record.summary.id,
+            &end(&samples[0]),
+            &end(&samples[n - 1]),
+        )
+        .unwrap();
         legs.push(plan::PlanLeg {
             summary: l.record.summary.clone(),
             validation: l
@@ -327,6 +340,7 @@ fn reencoded(
                 .map(|v| v.report.clone())
                 .unwrap_or_default(),
             samples,
+            session,
         });
     }
     let input = plan::PlanInput {

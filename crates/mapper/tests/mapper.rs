@@ -30,6 +30,7 @@ mod preprocess_frames;
 mod preprocess_rates;
 mod preprocess_slicing;
 mod qp_clarabel;
+mod session_goals;
 mod sqp_analytic;
 mod validation_joint_wrap;
 mod validation_leg;

@@ -15,6 +15,7 @@ use raffaello_mapper::plan::{
     PlanSample, RunRecord, Scene, RUN_RECORD_FORMAT, TOPICS,
 };
 use raffaello_mapper::preprocess::PreprocessSettings;
+use raffaello_mapper::session;
 use raffaello_mapper::validation::ValidationReport;
 use serde_json::Value;
 
@@ -55,6 +56,7 @@ fn sample(t: f64, phase: f64) -> PlanSample {
 fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
     let mut validation = ValidationReport::default();
     validation.target_frame.position_abs_m = 1e-12 * id as f64;
+    let samples: Vec<PlanSample> = (0..n).map(|k| sample(k as f64 * dt, id as f64)).collect();
     PlanLeg {
         summary: LegSummary {
             id,
@@ -79,8 +81,26 @@ fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
             solve_time_s: None,
         },
         validation,
-        samples: (0..n).map(|k| sample(k as f64 * dt, id as f64)).collect(),
+        session: ramps(id, &samples),
+        samples,
     }
+}
+
+/// Ramps of a synthetic leg on the embedded acceleration limits (not checked in a room).
+fn ramps(id: usize, samples: &[PlanSample]) -> session::LegSession {
+    let f = Facility::raffaello();
+    let end = |s: &PlanSample| session::LegEnd {
+        q: s.q,
+        qdot: s.qdot,
+    };
+    let accel = f.robots.clone().map(|r| r.accel_rad_s2);
+    session::leg_session_unchecked(
+        &accel,
+        id,
+        &end(&samples[0]),
+        &end(&samples[samples.len() - 1]),
+    )
+    .unwrap()
 }
 
 fn input() -> PlanInput {
@@ -102,6 +122,8 @@ fn input() -> PlanInput {
             solve: SolveSettings::default(),
             envelope: Default::default(),
             leg_gap_s: 5.0,
+            leg_gap_requested_s: None,
+            goals: Default::default(),
             skipped: vec![],
             lamp: Some(plan::LampRecord {
                 chosen_by: "--lamp auto".into(),
@@ -170,13 +192,16 @@ fn every_message_decodes_back_to_the_input() {
     // The test links are rigid: one scene per leg.
     assert_eq!(per_topic["/facility"].0, 2);
     assert_eq!(per_topic["/raffaello/leg"].0, 2);
-    assert_eq!(per_topic.len(), TOPICS.len());
+    // Every topic but the combined goals' (per-robot goals by default).
+    assert_eq!(per_topic.len(), TOPICS.len() - 1);
 
-    // Values and times: leg 1 starts leg_gap after leg 0's last sample.
-    let leg1_start = inp.legs[0].samples.last().unwrap().t + inp.record.leg_gap_s;
+    // Values and times: plan time 0 is the start of leg 0's ramp-in; leg 1 starts leg_gap
+    // after leg 0's last sample.
+    let leg0_start = inp.legs[0].session.ramp_in.duration_s();
+    let leg1_start = leg0_start + inp.legs[0].samples.last().unwrap().t + inp.record.leg_gap_s;
     let mut k = 0;
     for (li, l) in inp.legs.iter().enumerate() {
-        let start = if li == 0 { 0.0 } else { leg1_start };
+        let start = if li == 0 { leg0_start } else { leg1_start };
         for s in &l.samples {
             for r in 0..2 {
                 let (ns, js) = &states[r][k];
@@ -190,14 +215,28 @@ fn every_message_decodes_back_to_the_input() {
             }
             k += 1;
         }
+        // Each goal: ramp-in, every sample, ramp-out; stamp 0; from rest to rest.
+        let (ri, ro) = (&l.session.ramp_in, &l.session.ramp_out);
+        let k_in = ri.points.len() - 1;
         for r in 0..2 {
             let t = &trajs[r][li];
-            assert_eq!(t.points.len(), l.samples.len());
-            assert_eq!(t.points[3].positions, l.samples[3].q[r].to_vec());
+            assert_eq!(t.header.stamp.nanos(), 0);
+            assert_eq!(t.points.len(), l.samples.len() + k_in + ro.points.len() - 1);
+            assert_eq!(t.points[k_in + 3].positions, l.samples[3].q[r].to_vec());
+            assert_eq!(t.points[k_in].velocities, l.samples[0].qdot[r].to_vec());
             assert_eq!(t.points[0].time_from_start.nanos(), 0);
+            assert!(t.points[0].velocities.iter().all(|&v| v == 0.0));
+            assert!(t
+                .points
+                .last()
+                .unwrap()
+                .velocities
+                .iter()
+                .all(|&v| v == 0.0));
             let last = t.points.last().unwrap().time_from_start.nanos() as f64 * 1e-9;
             let dur = l.samples.last().unwrap().t - l.samples[0].t;
-            assert!((last - dur).abs() < 1e-9);
+            let ramps = ri.duration_s() + ro.duration_s();
+            assert!((last - dur - ramps).abs() < 1e-9);
         }
     }
 
@@ -627,7 +666,9 @@ fn a_link_that_changes_length_gets_its_scene_resent() {
     }
     let got = lengths(&inp);
     assert_eq!(got.len(), 3);
-    let t10 = (inp.legs[0].samples[10].t * 1e9).round() as u64;
+    // Leg 0 starts after its ramp-in.
+    let start = inp.legs[0].session.ramp_in.duration_ns;
+    let t10 = start + (inp.legs[0].samples[10].t * 1e9).round() as u64;
     assert_eq!(got[1].0, t10);
     let s = &inp.legs[0].samples[10];
     assert!((got[1].1 - (s.points[1][3] - s.points[1][2]).norm()).abs() < 1e-15);

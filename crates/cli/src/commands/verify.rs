@@ -26,7 +26,7 @@ pub(crate) struct ViolationRow {
     pub(crate) between_samples: bool,
     /// Constraint label (eq. 2.24 numbering) and index within its family.
     pub(crate) constraint: String,
-    /// Constraint value (> 0 violated), rad, rad/s or m.
+    /// Constraint value (> 0 violated), rad, rad/s or m; 1 for a goal its controller refuses.
     pub(crate) value: f64,
 }
 
@@ -49,7 +49,7 @@ pub(crate) fn verify_plan(
 ) -> anyhow::Result<VerifyReport> {
     let r = raffaello_mapper::verify::verify_plan(plan, facility, rate)?;
     // A goal the controller would refuse is a violation too: constraint "goal TOPIC: what",
-    // at the plan time the goal is sent, value 0.
+    // at the plan time the goal is sent, value 1.
     let goal_rows = r.goal_issues.iter().map(|g| {
         let t = plan
             .legs
@@ -62,7 +62,7 @@ pub(crate) fn verify_plan(
             t,
             between_samples: false,
             constraint: format!("goal {}: {}", g.topic, g.what),
-            value: 0.0,
+            value: 1.0,
         }
     });
     Ok(VerifyReport {
