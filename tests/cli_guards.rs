@@ -436,3 +436,57 @@ fn report_dir_problems_are_found_before_the_plan_is_written() {
     no_temp_files(d);
     no_temp_files(&d.join("rep"));
 }
+
+#[test]
+fn combined_goals_without_motoros2_are_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for args in [
+        &["map", "--goals", "combined"][..],
+        &["--goals", "combined", "--controller", "ros2-control"][..],
+        &["map", "--goals", "combined", "--controller", "none"][..],
+    ] {
+        let r = run_in(d, args, "");
+        refused(&r, &["--goals combined", "--controller motoros2"]);
+    }
+    let r = run_in(d, &["map", "--controller", "yaskawa"], "");
+    refused(&r, &["--controller"]);
+    // Nothing was written.
+    assert!(names(d).is_empty(), "{:?}", names(d));
+}
+
+#[test]
+fn motoros2_combined_goals_are_written_and_verified() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    short_mission(d);
+    let r = run_in(
+        d,
+        &[
+            "map",
+            "--csv",
+            "short.csv",
+            "--controller",
+            "motoros2",
+            "--goals",
+            "combined",
+            "-o",
+            "p.mcap",
+            "-q",
+        ],
+        "",
+    );
+    assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+    let p = plan::read_file(&d.join("p.mcap")).unwrap();
+    assert_eq!(p.record.goals.controller, plan::Controller::Motoros2);
+    assert_eq!(p.record.goals.shape, plan::GoalShape::Combined);
+    assert!(!p.legs.is_empty());
+    for leg in &p.legs {
+        assert_eq!(leg.goals.len(), 1);
+        let g = &leg.goals[0].trajectory;
+        assert_eq!(g.joint_names.len(), 12);
+        assert!(g.points.len() <= 200);
+    }
+    let v = run_in(d, &["verify", "p.mcap"], "");
+    assert_eq!(v.code, 0, "{}\n{}", v.stdout, v.stderr);
+}

@@ -668,6 +668,28 @@ mod tests {
     }
 
     #[test]
+    fn controller_and_goals_default_and_combined_needs_motoros2() {
+        let a = Args::try_parse_from(["raffaello-map"]).unwrap();
+        assert_eq!(a.map.controller, ControllerArg::Ros2Control);
+        assert_eq!(a.map.goals, GoalsArg::PerRobot);
+        a.check().unwrap();
+        let a = Args::try_parse_from([
+            "raffaello-map",
+            "map",
+            "--controller",
+            "motoros2",
+            "--goals",
+            "combined",
+        ])
+        .unwrap();
+        a.check().unwrap();
+        let a = Args::try_parse_from(["raffaello-map", "--goals", "combined"]).unwrap();
+        let e = a.check().unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("--controller motoros2"), "{e}");
+    }
+
+    #[test]
     fn the_command_is_consistent() {
         use clap::CommandFactory;
         Args::command().debug_assert();

@@ -270,6 +270,7 @@ pub fn check_goals(
 
 /// The first joint whose acceleration on the cubic Hermite segments through `ramp` exceeds
 /// `accel` (rad/s², per robot and joint), in words.
+#[allow(clippy::needless_range_loop)] // r and j index the states' arrays too
 fn accel_excess(ramp: &[TimedState], accel: &[[f64; 6]; 2]) -> Option<String> {
     for w in ramp.windows(2) {
         let h = w[1].ns.saturating_sub(w[0].ns) as f64 * 1e-9;
@@ -283,7 +284,8 @@ fn accel_excess(ramp: &[TimedState], accel: &[[f64; 6]; 2]) -> Option<String> {
                     h,
                 );
                 let a = a0.abs().max(a1.abs());
-                if !(a <= accel[r][j]) {
+                // NaN counts as an excess.
+                if a.is_nan() || a > accel[r][j] {
                     return Some(format!(
                         "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
                         w[0].t(),

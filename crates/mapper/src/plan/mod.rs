@@ -7,7 +7,8 @@
 //! | topic | schema (encoding) | messages |
 //! | --- | --- | --- |
 //! | `/gp12_1/joint_states`, `/gp12_2/joint_states` | `sensor_msgs/msg/JointState` (cdr) | one per plan sample |
-//! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | one per leg, at the leg's start |
+//! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | per-robot goals ([`goals`]): one per leg, at the start of its ramp-in: ramp-in, the leg, ramp-out, from rest to rest, stamp 0, shaped for [`RunRecord::goals`] |
+//! | `/yrc1000/joint_trajectory` ([`goals::COMBINED_TOPIC`]) | `trajectory_msgs/msg/JointTrajectory` (cdr) | combined goals (MotoROS2 only): one 12-joint goal per leg, instead of the per-robot ones |
 //! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample, 16 transforms from `world`: per robot `gp12_N/base`, `gp12_N/ee` and the link frames `gp12_N/link_1` … `gp12_N/link_6` ([`link_frame`]: origin at J_k, z towards J_{k+1}) |
 //! | `/facility` | `foxglove.SceneUpdate` (json) | the whole scene in one message, at each leg's first sample (and again at a sample where a link's length changed by more than 1 µm since the last one sent, which FK points never do): entity `facility` (room, lamp, beam, base columns; in `world`), per robot the entities `gp12_N/link_1` … `gp12_N/link_6` (the link's capsule, a cylinder J_k → J_{k+1} and a sphere at J_k, frame-locked to the link frame of the same name) and `gp12_N/tool` (camera; mock-up and support; frame-locked to the EE frame); lifetime 0, so each stays until the next leg's scene replaces it by id |
 //! | `/raffaello/leg` | `raffaello.Leg` (json) | one per leg, at its start: [`LegRecord`] |
@@ -20,14 +21,17 @@
 //! # Time
 //!
 //! Log time, publish time and header stamps are *plan time*: nanoseconds from the start of
-//! the first leg, in facility seconds. Legs follow one another in mission order; leg k + 1
-//! starts [`RunRecord::leg_gap_s`] seconds after the last sample of leg k (the robots reposition
-//! in the gap, which the plan does not contain). Every channel's times are non-decreasing
-//! (strictly increasing within a leg), and messages are written in time order.
+//! the first leg's ramp-in, in facility seconds. Legs follow one another in mission order;
+//! leg k + 1 starts [`RunRecord::leg_gap_s`] seconds after the last sample of leg k; the
+//! ramp-out of leg k and the ramp-in of leg k + 1 lie in that gap ([`crate::session`]; the
+//! moves between their rest states are not in the plan). Goals carry `header.stamp` 0 and are
+//! logged at the start of their ramp-in. Every channel's times are non-decreasing (strictly
+//! increasing within a leg), and messages are written in time order.
 //!
-//! Joint names are `gp12_1/joint_s`, `…/joint_l`, `…/joint_u`, `…/joint_r`, `…/joint_b`,
-//! `…/joint_t` (and `gp12_2/…`); angles in radians, velocities in rad/s, in the thesis sign
-//! convention of each robot.
+//! Joint names on `joint_states` are `gp12_1/joint_s`, `…/joint_l`, `…/joint_u`,
+//! `…/joint_r`, `…/joint_b`, `…/joint_t` (and `gp12_2/…`); the goals carry the names of their
+//! controller ([`GoalSettings::joint_names`]). Angles in radians, velocities in rad/s, in the
+//! thesis sign convention of each robot.
 //!
 //! # Determinism
 //!

@@ -147,8 +147,8 @@ pub fn leg_session(
     let max_trim = MAX_TRIM_SAMPLES.min(n.saturating_sub(2));
     let mut first_error = None;
     let mut ramp_in = None;
-    for k in 0..=max_trim {
-        match safe_ramp(&c, RampKind::In, &states[k], &accel, leg, rate_hz) {
+    for (k, first) in states.iter().enumerate().take(max_trim + 1) {
+        match safe_ramp(&c, RampKind::In, first, &accel, leg, rate_hz) {
             Ok(r) => {
                 ramp_in = Some((k, r));
                 break;

@@ -127,6 +127,7 @@ impl Ramp {
     /// Largest `|q̈|` per robot and joint of the cubic Hermite segments through the points
     /// (the motion a controller flies through them; a segment's acceleration is linear in
     /// time, so its largest value is at an end).
+    #[allow(clippy::needless_range_loop)] // r and j index the points' arrays too
     pub fn hermite_peak_accel(&self) -> [Joints; 2] {
         let mut peak = [[0.0; 6]; 2];
         for w in self.points.windows(2) {
