@@ -600,7 +600,8 @@ fn plan_input(
             }
         }
     }
-    let (leg_gap_s, leg_gap_requested_s) = leg_gap(settings.leg_gap_s, &legs);
+    let sessions: Vec<&LegSession> = legs.iter().map(|l| &l.session).collect();
+    let (leg_gap_s, leg_gap_requested_s) = leg_gap(settings.leg_gap_s, &sessions);
     PlanInput {
         record: RunRecord {
             format: RUN_RECORD_FORMAT,
@@ -636,9 +637,8 @@ fn plan_input(
 
 /// The leg gap of the plan: `asked`, or the longest ramp-out + ramp-in pair when that is
 /// longer (rounded up to 0.1 s; said at warn level), and the gap asked for when it grew.
-fn leg_gap(asked: f64, legs: &[PlanLeg]) -> (f64, Option<f64>) {
-    let sessions: Vec<LegSession> = legs.iter().map(|l| l.session.clone()).collect();
-    let need = session::required_gap_s(&sessions);
+fn leg_gap(asked: f64, sessions: &[&LegSession]) -> (f64, Option<f64>) {
+    let need = session::required_gap_s(sessions);
     if need <= asked {
         return (asked, None);
     }
@@ -740,6 +740,24 @@ mod tests {
         let e = facility_at_length_scale(&f, -0.5).unwrap_err();
         assert!(matches!(e, RunError::Facility { .. }), "{e}");
         assert!(e.to_string().contains("-0.5"), "{e}");
+    }
+
+    #[test]
+    fn the_leg_gap_grows_when_the_ramps_need_more() {
+        let q = [[0.1; 6], [0.2; 6]];
+        let mut v = [[1e-3; 6]; 2];
+        let slow = session::LegEnd { q, qdot: v };
+        v[1][0] = 3.0; // 3 rad/s on GP12_2's S axis at 1 rad/s²: a 4.6 s ramp or longer
+        let fast = session::LegEnd { q, qdot: v };
+        let accel = Facility::raffaello().robots.map(|r| r.accel_rad_s2);
+        let a = session::leg_session_unchecked(&accel, 0, &slow, &fast).unwrap();
+        let b = session::leg_session_unchecked(&accel, 1, &fast, &slow).unwrap();
+        let need = a.ramp_out.duration_s() + b.ramp_in.duration_s();
+        assert!(need > 9.0, "{need}");
+        assert_eq!(leg_gap(20.0, &[&a, &b]), (20.0, None));
+        let (grown, asked) = leg_gap(5.0, &[&a, &b]);
+        assert_eq!(asked, Some(5.0));
+        assert!(grown >= need && grown < need + 0.1 + 1e-9, "{grown} {need}");
     }
 
     #[test]

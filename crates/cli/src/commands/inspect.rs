@@ -61,7 +61,21 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             l.baseline_hostable
         )?;
     }
-    crate::outln!("  leg gap      {} s", r.leg_gap_s)?;
+    match r.leg_gap_requested_s {
+        Some(asked) => crate::outln!(
+            "  leg gap      {} s (asked {asked} s, grown for the ramps)",
+            r.leg_gap_s
+        )?,
+        None => crate::outln!("  leg gap      {} s", r.leg_gap_s)?,
+    }
+    crate::outln!(
+        "  goals        for {}, {}",
+        r.goals.controller.name(),
+        match r.goals.shape {
+            raffaello_mapper::plan::GoalShape::PerRobot => "one per robot and leg",
+            raffaello_mapper::plan::GoalShape::Combined => "one 12-joint goal per leg",
+        }
+    )?;
     crate::outln!(
         "  certified    at {} Hz between samples",
         r.solve.certify.rate_hz

@@ -140,7 +140,7 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
     let mut w = PlanWriter::new(&input.record.tool)?;
     // Metadata first, so a streaming reader sees them before the messages.
     w.metadata(input)?;
-    // Plan time 0 is the start of the first leg's ramp-in.
+    // The first leg's ramp-in starts at plan time 0 or later.
     let mut start = input
         .legs
         .first()

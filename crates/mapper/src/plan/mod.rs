@@ -21,7 +21,8 @@
 //! # Time
 //!
 //! Log time, publish time and header stamps are *plan time*: nanoseconds from the start of
-//! the first leg's ramp-in, in facility seconds. Legs follow one another in mission order;
+//! the first leg, in facility seconds; the first leg is placed so that its ramp-in starts at
+//! plan time 0 or later (exactly 0 when its first sample is at its start). Legs follow one another in mission order;
 //! leg k + 1 starts [`RunRecord::leg_gap_s`] seconds after the last sample of leg k; the
 //! ramp-out of leg k and the ramp-in of leg k + 1 lie in that gap ([`crate::session`]; the
 //! moves between their rest states are not in the plan). Goals carry `header.stamp` 0 and are

@@ -258,7 +258,7 @@ fn safe_ramp(
 
 /// The gap between legs k and k + 1 the ramps need: the ramp-out of k and the ramp-in of
 /// k + 1 both fit in it, s (0 for fewer than two legs).
-pub fn required_gap_s(sessions: &[LegSession]) -> f64 {
+pub fn required_gap_s(sessions: &[&LegSession]) -> f64 {
     sessions
         .windows(2)
         .map(|w| (w[0].ramp_out.duration_ns + w[1].ramp_in.duration_ns) as f64 * 1e-9)
