@@ -154,8 +154,8 @@ pub fn leg_session(
     let max_trim = MAX_TRIM_SAMPLES.min(n.saturating_sub(2));
     let mut first_error = None;
     let mut ramp_in = None;
-    for k in 0..=max_trim {
-        match safe_ramp(&c, RampKind::In, &states[k], &accel, leg, rate_hz) {
+    for (k, first) in states.iter().enumerate().take(max_trim + 1) {
+        match safe_ramp(&c, RampKind::In, first, &accel, leg, rate_hz) {
             Ok(r) => {
                 ramp_in = Some((k, r));
                 break;
@@ -265,7 +265,7 @@ fn safe_ramp(
 
 /// The gap between legs k and k + 1 the ramps need: the ramp-out of k and the ramp-in of
 /// k + 1 both fit in it, s (0 for fewer than two legs).
-pub fn required_gap_s(sessions: &[LegSession]) -> f64 {
+pub fn required_gap_s(sessions: &[&LegSession]) -> f64 {
     sessions
         .windows(2)
         .map(|w| (w[0].ramp_out.duration_ns + w[1].ramp_in.duration_ns) as f64 * 1e-9)
