@@ -343,14 +343,19 @@ fn reencoded(
             session,
         });
     }
+    // The mutated legs' ramps end elsewhere: the plan is written without transfers.
     let input = plan::PlanInput {
-        record: p.record.clone(),
+        record: plan::RunRecord {
+            transfers: Vec::new(),
+            ..p.record.clone()
+        },
         facility_toml: p.facility_toml.clone(),
         scene: [
             plan::Scene::from_facility(&f, raffaello_mapper::leg::Hemisphere::North),
             plan::Scene::from_facility(&f, raffaello_mapper::leg::Hemisphere::South),
         ],
         legs,
+        transfers: Vec::new(),
     };
     plan::encode(&input).unwrap().0
 }

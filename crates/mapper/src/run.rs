@@ -36,7 +36,7 @@ use crate::optimise::legs::{
 use crate::plan::goals::{GoalError, GoalSettings};
 use crate::plan::{
     InputRecord, LegSummary, MissionRecord, PlanInput, PlanLeg, PlanSample, RunRecord, Scene,
-    SkippedPiece, RUN_RECORD_FORMAT,
+    SkippedPiece, TransferRecord, RUN_RECORD_FORMAT,
 };
 use crate::preprocess::{self, PreprocessError, PreprocessSettings, PreprocessSettingsError};
 use crate::session::{self, LegEnd, LegSession};
@@ -150,6 +150,14 @@ pub enum RunError {
     /// The goal settings are inconsistent.
     #[error("goals: {0}")]
     Goals(#[from] GoalError),
+    /// No transfer joins two consecutive legs of the plan.
+    #[error("transfer from leg {} to leg {}: {error}", .legs[0], .legs[1])]
+    Transfer {
+        /// Plan ids of the legs before and after the gap.
+        legs: [usize; 2],
+        /// Why.
+        error: session::TransferError,
+    },
 }
 
 /// One solved piece of a mission leg.
@@ -294,7 +302,7 @@ pub fn map_hosted(
             (Piece { left_out, outcome }, session)
         })
         .unzip();
-    let plan = plan_input(mission, &facility, settings, &pieces, sessions);
+    let plan = plan_input(mission, &facility, settings, &pieces, sessions)?;
     Ok(MapRun {
         facility,
         legs,
@@ -543,7 +551,7 @@ fn plan_input(
     settings: &MapSettings,
     pieces: &[Piece],
     sessions: Vec<Option<LegSession>>,
-) -> PlanInput {
+) -> Result<PlanInput, RunError> {
     // The pieces in the plan are validated in parallel (rayon), in plan order; the target
     // rates of the mission are computed once for all of them.
     let rates = preprocess::target_angular_velocity(mission);
@@ -602,7 +610,8 @@ fn plan_input(
     }
     let sessions: Vec<&LegSession> = legs.iter().map(|l| &l.session).collect();
     let (leg_gap_s, leg_gap_requested_s) = leg_gap(settings.leg_gap_s, &sessions);
-    PlanInput {
+    let (transfers, transfer_records) = plan_gaps(facility, settings, &legs, leg_gap_s)?;
+    Ok(PlanInput {
         record: RunRecord {
             format: RUN_RECORD_FORMAT,
             tool: TOOL.into(),
@@ -624,6 +633,7 @@ fn plan_input(
             },
             leg_gap_s,
             leg_gap_requested_s,
+            transfers: transfer_records,
             goals: settings.goals,
             skipped,
             // A caller that chose the lamp with `lamp::search` records it here.
@@ -632,8 +642,73 @@ fn plan_input(
         facility_toml: facility.to_toml(),
         scene: [Hemisphere::North, Hemisphere::South].map(|h| Scene::from_facility(facility, h)),
         legs,
-    }
+        transfers,
+    })
 }
+
+/// The transfers of every gap between the plan's legs ([`session::plan_transfers`], checked
+/// at the certification rate) and their records: each gap is `leg_gap_s`, or longer (rounded
+/// up to 0.1 s, said at warn level) when ramp-out, transfer and ramp-in need more than
+/// `leg_gap_s` less [`MIN_TRANSFER_REST_S`].
+fn plan_gaps(
+    facility: &Facility,
+    settings: &MapSettings,
+    legs: &[PlanLeg],
+    leg_gap_s: f64,
+) -> Result<(Vec<session::Transfer>, Vec<TransferRecord>), RunError> {
+    let transfer_settings = session::TransferSettings {
+        rate_hz: settings.solve.certify.rate_hz,
+        ..session::TransferSettings::default()
+    };
+    let pairs: Vec<(Hemisphere, LegSession)> = legs
+        .iter()
+        .map(|l| (l.summary.hemisphere, l.session.clone()))
+        .collect();
+    let planned = session::plan_transfers(facility, &pairs, &transfer_settings);
+    let mut transfers = Vec::with_capacity(planned.len());
+    let mut records = Vec::with_capacity(planned.len());
+    for (k, t) in planned.into_iter().enumerate() {
+        let ids = [legs[k].summary.id, legs[k + 1].summary.id];
+        let t = t.map_err(|error| RunError::Transfer { legs: ids, error })?;
+        let need = session::gap_needed_s(&legs[k].session, &t, &legs[k + 1].session);
+        let (gap_s, gap_requested_s) = if need + MIN_TRANSFER_REST_S <= leg_gap_s {
+            (leg_gap_s, None)
+        } else {
+            let grown = ((need + MIN_TRANSFER_REST_S) * 10.0).ceil() / 10.0;
+            tracing::warn!(
+                "gap {k} (legs {} → {}): ramps and transfer{} need {need:.1} s: the leg gap \
+                 grows from {leg_gap_s} s to {grown} s",
+                ids[0],
+                ids[1],
+                if t.hold.is_some() {
+                    " with the face swap"
+                } else {
+                    ""
+                },
+            );
+            (grown, Some(leg_gap_s))
+        };
+        let hold_ns = t.hold.map(|i| [t.states[i].ns, t.states[i + 1].ns]);
+        records.push(TransferRecord {
+            gap: k,
+            legs: ids,
+            hemispheres: [t.from, t.to],
+            routes: t.routes.clone(),
+            hold_ns,
+            hold_s: hold_ns.map_or(0.0, |[a, b]| (b - a) as f64 * 1e-9),
+            duration_s: t.duration_s(),
+            gap_s,
+            gap_requested_s,
+        });
+        transfers.push(t);
+    }
+    Ok((transfers, records))
+}
+
+/// The least rest at the end of a transfer when the gap is longer than it needs, s: a gap
+/// whose ramps and transfer leave less than this grows (no two goal points closer than a
+/// controller's millisecond).
+pub const MIN_TRANSFER_REST_S: f64 = 0.01;
 
 /// The leg gap of the plan: `asked`, or the longest ramp-out + ramp-in pair when that is
 /// longer (rounded up to 0.1 s; said at warn level), and the gap asked for when it grew.

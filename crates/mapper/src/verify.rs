@@ -28,7 +28,8 @@ use crate::constraints::{
 use crate::facility::{Facility, Robot};
 use crate::plan as goals_msg;
 use crate::plan::goals::{self, GoalSettings, GoalShape};
-use crate::plan::{Plan, ReadLeg};
+use crate::plan::transfers::at_rest;
+use crate::plan::{Plan, ReadGoal, ReadLeg};
 use crate::session::ramp::hermite_end_accels;
 
 /// A violation in a plan leg.
@@ -55,6 +56,10 @@ pub struct VerifyReport {
     pub goal_deviation_rad: f64,
     /// Goals checked.
     pub goals: usize,
+    /// Every violation of a transfer (its `leg` the leg the transfer leads to), in time order.
+    pub transfer_violations: Vec<PlanViolation>,
+    /// Transfers checked.
+    pub transfers: usize,
 }
 
 /// A goal that its controller would refuse, or that does not play the verified motion.
@@ -71,7 +76,9 @@ pub struct GoalIssue {
 impl VerifyReport {
     /// True when nothing is violated and every goal is accepted.
     pub fn ok(&self) -> bool {
-        self.violations.is_empty() && self.goal_issues.is_empty()
+        self.violations.is_empty()
+            && self.goal_issues.is_empty()
+            && self.transfer_violations.is_empty()
     }
 }
 
@@ -114,7 +121,221 @@ pub fn verify_plan(
         );
         check_goals(&plan.record.goals, leg, facility, &c, rate_hz, &mut report).map_err(err)?;
     }
+    check_transfers(plan, facility, rate_hz, &mut report)?;
     Ok(report)
+}
+
+/// The transfer checks of every gap (see the module docs), into `report`: goals accepted by
+/// the controller, continuous from the rest at the end of the leg's goal (its ramp-out) to the
+/// rest at the start of the next leg's goal (its ramp-in), at rest at both ends, times
+/// increasing, [`check_motion`] with the face of the leg before up to the end of the face-swap
+/// hold and with the face of the leg after from its start, and the facility's accelerations
+/// on the Hermite segments. A plan whose run record lists no transfers has none to check; one
+/// that lists them must have them all.
+fn check_transfers(
+    plan: &Plan,
+    facility: &Facility,
+    rate_hz: f64,
+    report: &mut VerifyReport,
+) -> Result<(), VerifyError> {
+    let settings = &plan.record.goals;
+    let records = &plan.record.transfers;
+    let mut issue = |leg: usize, topic: &str, what: String| {
+        report.goal_issues.push(GoalIssue {
+            leg,
+            topic: topic.to_string(),
+            what,
+        })
+    };
+    if records.is_empty() {
+        if !plan.transfers.is_empty() {
+            issue(
+                0,
+                &plan.transfers[0].topic,
+                "transfer goals but no transfer in the run record".into(),
+            );
+        }
+        return Ok(());
+    }
+    if records.len() + 1 != plan.legs.len() {
+        issue(
+            0,
+            "",
+            format!(
+                "{} transfers in the run record for {} legs",
+                records.len(),
+                plan.legs.len()
+            ),
+        );
+        return Ok(());
+    }
+    let per_goal = match settings.shape {
+        GoalShape::PerRobot => 2,
+        GoalShape::Combined => 1,
+    };
+    let mut used = 0;
+    let mut issues = Vec::new();
+    let mut violations = Vec::new();
+    for (k, rec) in records.iter().enumerate() {
+        let (before, after) = (&plan.legs[k], &plan.legs[k + 1]);
+        let id = after.record.summary.id;
+        let mut push = |topic: &str, what: String| issues.push((id, topic.to_string(), what));
+        let mut ignore = |_: &str, _: String| {};
+        let (Some(b), Some(a)) = (
+            goal_states(settings, &before.goals, &mut ignore),
+            goal_states(settings, &after.goals, &mut ignore),
+        ) else {
+            // The legs' own checks say what is wrong with their goals.
+            continue;
+        };
+        let (Some(&end), Some(&start)) = (b.last(), a.first()) else {
+            continue;
+        };
+        let goals: Vec<&ReadGoal> = plan
+            .transfers
+            .iter()
+            .filter(|g| g.start_ns >= end.ns && g.start_ns <= start.ns)
+            .collect();
+        used += goals.len();
+        let topic = goals.first().map_or_else(String::new, |g| g.topic.clone());
+        if rec.gap != k || rec.legs != [before.record.summary.id, id] {
+            push(
+                &topic,
+                format!("the run record's transfer {k} names another gap"),
+            );
+        }
+        if rec.hemispheres
+            != [
+                before.record.summary.hemisphere,
+                after.record.summary.hemisphere,
+            ]
+        {
+            push(
+                &topic,
+                "the transfer's faces are not the legs' hemispheres".into(),
+            );
+        }
+        if goals.is_empty() || goals.len() % per_goal != 0 {
+            push(
+                &topic,
+                format!("gap {k}: {} transfer goal messages", goals.len()),
+            );
+            continue;
+        }
+        let mut states: Vec<TimedState> = Vec::new();
+        let mut whole = true;
+        for part in goals.chunks(per_goal) {
+            for (r, g) in part.iter().enumerate() {
+                let robot = match settings.shape {
+                    GoalShape::PerRobot => Robot::from_index(r),
+                    GoalShape::Combined => None,
+                };
+                for what in goals::check_goal(
+                    settings.controller,
+                    &settings.goal_names(robot),
+                    &g.trajectory,
+                ) {
+                    push(&g.topic, what);
+                }
+            }
+            let part: Vec<ReadGoal> = part.iter().map(|g| (*g).clone()).collect();
+            match goal_states(settings, &part, &mut push) {
+                Some(s) => {
+                    let skip = usize::from(states.last() == s.first() && !s.is_empty());
+                    states.extend_from_slice(&s[skip..]);
+                }
+                None => whole = false,
+            }
+        }
+        if !whole || states.is_empty() {
+            continue;
+        }
+        report.transfers += 1;
+        let (first, last) = (states[0], states[states.len() - 1]);
+        if first != end || last != start {
+            push(
+                &topic,
+                format!(
+                    "gap {k}: the transfer does not join the rest after leg {}'s ramp-out and \
+                     the rest before leg {id}'s ramp-in exactly",
+                    before.record.summary.id
+                ),
+            );
+        }
+        if !at_rest(&first) || !at_rest(&last) {
+            push(
+                &topic,
+                format!("gap {k}: the transfer does not start and end at rest"),
+            );
+        }
+        if states.windows(2).any(|w| w[1].ns <= w[0].ns) {
+            push(&topic, format!("gap {k}: transfer times not increasing"));
+            continue;
+        }
+        let [h0, h1] = rec.hemispheres;
+        let mut sides: Vec<(crate::leg::Hemisphere, Vec<TimedState>)> = Vec::new();
+        match rec.hold_ns {
+            None if h0 == h1 => sides.push((h0, states.clone())),
+            None => {
+                push(
+                    &topic,
+                    format!("gap {k}: a hemisphere change without a face-swap hold"),
+                );
+                continue;
+            }
+            Some([s0, s1]) => {
+                let (t0, t1) = (first.ns + s0, first.ns + s1);
+                let i0 = states.iter().position(|s| s.ns == t0);
+                let i1 = states.iter().position(|s| s.ns == t1);
+                match (i0, i1) {
+                    (Some(i0), Some(i1))
+                        if i1 == i0 + 1
+                            && at_rest(&states[i0])
+                            && at_rest(&states[i1])
+                            && states[i0].q == states[i1].q =>
+                    {
+                        sides.push((h0, states[..=i1].to_vec()));
+                        sides.push((h1, states[i0..].to_vec()));
+                    }
+                    _ => {
+                        push(&topic, format!("gap {k}: the face-swap hold is not a rest of both robots at one configuration"));
+                        continue;
+                    }
+                }
+            }
+        }
+        for (h, part) in sides {
+            let err = |error| VerifyError::Leg { leg: id, error };
+            let c = Constraints::new(facility, h, CollisionModel::default()).map_err(err)?;
+            let r = check_motion(&c, &part, rate_hz).map_err(err)?;
+            report.states += r.states;
+            report.proved_states += r.proved_states;
+            violations.extend(
+                r.violations
+                    .into_iter()
+                    .map(|violation| PlanViolation { leg: id, violation }),
+            );
+        }
+        let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
+        if let Some(what) = accel_excess(&states, &accel) {
+            push(&topic, format!("gap {k}: transfer {what}"));
+        }
+    }
+    if used != plan.transfers.len() {
+        issues.push((
+            0,
+            plan.transfers[0].topic.clone(),
+            format!(
+                "{} transfer goal messages outside every gap",
+                plan.transfers.len() - used
+            ),
+        ));
+    }
+    report.transfer_violations.extend(violations);
+    for (leg, topic, what) in issues {
+        report.goal_issues.push(GoalIssue { leg, topic, what });
+    }
+    Ok(())
 }
 
 /// The timed states of a leg's goal(s) as written: both robots at each goal point, at plan
@@ -122,21 +343,19 @@ pub fn verify_plan(
 /// lacks a value.
 fn goal_states(
     settings: &GoalSettings,
-    leg: &ReadLeg,
+    goals: &[ReadGoal],
     issue: &mut dyn FnMut(&str, String),
 ) -> Option<Vec<TimedState>> {
     let joints = |v: &[f64], at: usize| -> Option<[f64; 6]> {
         v.get(at..at + 6).map(|s| std::array::from_fn(|j| s[j]))
     };
     let parts: Vec<(usize, usize, &goals_msg::JointTrajectory, u64)> = match settings.shape {
-        GoalShape::PerRobot => leg
-            .goals
+        GoalShape::PerRobot => goals
             .iter()
             .enumerate()
             .map(|(r, g)| (r, 0, &g.trajectory, g.start_ns))
             .collect(),
-        GoalShape::Combined => leg
-            .goals
+        GoalShape::Combined => goals
             .iter()
             .flat_map(|g| {
                 [
@@ -215,7 +434,7 @@ pub fn check_goals(
     report.goals += leg.goals.len();
     let states = {
         let mut push = |_: &str, what: String| issues.push((topic_of(0), what));
-        goal_states(settings, leg, &mut push)
+        goal_states(settings, &leg.goals, &mut push)
     };
     if let (Some(states), Some(first), Some(last)) =
         (states, leg.samples.first(), leg.samples.last())

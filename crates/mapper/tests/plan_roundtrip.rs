@@ -124,6 +124,7 @@ fn input() -> PlanInput {
             leg_gap_s: 5.0,
             leg_gap_requested_s: None,
             goals: Default::default(),
+            transfers: vec![],
             skipped: vec![],
             lamp: Some(plan::LampRecord {
                 chosen_by: "--lamp auto".into(),
@@ -144,6 +145,7 @@ fn input() -> PlanInput {
             leg(0, 40, 0.25, Hemisphere::North),
             leg(1, 25, 0.4, Hemisphere::South),
         ],
+        transfers: vec![],
     }
 }
 
@@ -192,8 +194,9 @@ fn every_message_decodes_back_to_the_input() {
     // The test links are rigid: one scene per leg.
     assert_eq!(per_topic["/facility"].0, 2);
     assert_eq!(per_topic["/raffaello/leg"].0, 2);
-    // Every topic but the combined goals' (per-robot goals by default).
-    assert_eq!(per_topic.len(), TOPICS.len() - 1);
+    // Every topic but the combined goals' (per-robot goals by default) and the transfers'
+    // (a plan of synthetic legs has none).
+    assert_eq!(per_topic.len(), TOPICS.len() - 4);
 
     // Values and times: plan time 0 is the start of leg 0's ramp-in; leg 1 starts leg_gap
     // after leg 0's last sample.

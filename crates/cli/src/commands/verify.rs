@@ -49,7 +49,8 @@ pub(crate) fn verify_plan(
 ) -> anyhow::Result<VerifyReport> {
     let r = raffaello_mapper::verify::verify_plan(plan, facility, rate)?;
     // A goal the controller would refuse is a violation too: constraint "goal TOPIC: what",
-    // at the plan time the goal is sent, value 1.
+    // at the plan time the goal is sent, value 1. A transfer's violation is "transfer: ROW",
+    // its leg the leg the transfer leads to.
     let goal_rows = r.goal_issues.iter().map(|g| {
         let t = plan
             .legs
@@ -76,6 +77,13 @@ pub(crate) fn verify_plan(
                 constraint: v.violation.check.label(),
                 value: v.violation.value,
             })
+            .chain(r.transfer_violations.iter().map(|v| ViolationRow {
+                leg: v.leg,
+                t: v.violation.t,
+                between_samples: v.violation.between_samples,
+                constraint: format!("transfer: {}", v.violation.check.label()),
+                value: v.violation.value,
+            }))
             .chain(goal_rows)
             .collect(),
         states: r.states,

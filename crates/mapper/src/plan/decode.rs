@@ -8,6 +8,7 @@ use std::path::Path;
 use gp12_kin::Joints;
 
 use super::goals::COMBINED_TOPIC;
+use super::transfers::TRANSFER_TOPICS;
 use super::{
     foxglove, joint_names, GoalSettings, GoalShape, JointState, JointTrajectory, LegRecord,
     PlanError, RunRecord, ValidationRecord, RUN_RECORD_FORMAT,
@@ -58,6 +59,9 @@ pub struct Plan {
     pub library: String,
     /// Number of chunks (0 if unchunked).
     pub chunks: usize,
+    /// The transfer goals ([`super::TRANSFER_TOPICS`]) in log order, per-robot goals of one
+    /// instant GP12₁ first; [`super::RunRecord::transfers`] says which gap each is in.
+    pub transfers: Vec<ReadGoal>,
 }
 
 fn message_error(topic: &str, sequence: u32, reason: impl Into<String>) -> PlanError {
@@ -101,8 +105,11 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
     let chunks = mcap::read::Summary::read(bytes)?
         .map(|s| s.chunk_indexes.len())
         .unwrap_or(0);
-    let decoded = messages(bytes, &record.goals)?;
+    let mut decoded = messages(bytes, &record.goals)?;
     let messages = decoded.counts.clone();
+    let mut transfers = std::mem::take(&mut decoded.transfers);
+    // Per-robot goals of one instant, GP12₁ first (the stream keeps the written order).
+    transfers.sort_by_key(|g| g.start_ns);
     let legs = legs(decoded)?;
     Ok(Plan {
         record,
@@ -111,6 +118,7 @@ pub fn read(bytes: &[u8]) -> Result<Plan, PlanError> {
         messages,
         library,
         chunks,
+        transfers,
     })
 }
 
@@ -148,6 +156,8 @@ struct Decoded {
     validations: Vec<ValidationRecord>,
     /// Messages per topic.
     counts: BTreeMap<String, u64>,
+    /// Transfer goals, in stream order.
+    transfers: Vec<ReadGoal>,
 }
 
 /// Decode every message, checking names, stamps and the order of log times per topic.
@@ -160,6 +170,7 @@ fn messages(bytes: &[u8], goal_settings: &GoalSettings) -> Result<Decoded, PlanE
     ];
     let mut states: [Vec<(u64, Joints, Joints)>; 2] = [Vec::new(), Vec::new()];
     let mut goals: [Vec<ReadGoal>; 3] = Default::default();
+    let mut transfers = Vec::new();
     let mut records = Vec::new();
     let mut validations = Vec::new();
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
@@ -214,6 +225,35 @@ fn messages(bytes: &[u8], goal_settings: &GoalSettings) -> Result<Decoded, PlanE
                     trajectory: m,
                 });
             }
+            "/gp12_1/transfer_trajectory"
+            | "/gp12_2/transfer_trajectory"
+            | "/yrc1000/transfer_trajectory" => {
+                let g = TRANSFER_TOPICS
+                    .iter()
+                    .position(|t| *t == topic)
+                    .expect("matched");
+                let m = JointTrajectory::decode(data)
+                    .map_err(|e| message_error(topic, seq, e.to_string()))?;
+                if m.joint_names.as_slice() != goal_names[g].as_slice() {
+                    return Err(message_error(topic, seq, "unexpected joint names"));
+                }
+                let expected = match goal_settings.shape {
+                    GoalShape::PerRobot => g < 2,
+                    GoalShape::Combined => g == 2,
+                };
+                if !expected {
+                    return Err(message_error(
+                        topic,
+                        seq,
+                        format!("a transfer goal with {:?} goals", goal_settings.shape),
+                    ));
+                }
+                transfers.push(ReadGoal {
+                    topic: topic.to_string(),
+                    start_ns: msg.log_time,
+                    trajectory: m,
+                });
+            }
             "/raffaello/leg" => records.push(
                 serde_json::from_slice::<LegRecord>(data)
                     .map_err(|e| message_error(topic, seq, e.to_string()))?,
@@ -242,6 +282,7 @@ fn messages(bytes: &[u8], goal_settings: &GoalSettings) -> Result<Decoded, PlanE
         records,
         validations,
         counts,
+        transfers,
     })
 }
 

@@ -10,6 +10,7 @@ use serde_json::json;
 
 use super::goals::{self, GoalShape};
 use super::scene::ROBOT_COLORS;
+use super::transfers;
 use super::{
     base_frame, ee_frame, foxglove, joint_names, joint_state_schema, joint_trajectory_schema,
     link_frame, sha256_hex, to_ns, Header, JointState, LegRecord, PlanError, PlanInput, PlanLeg,
@@ -19,6 +20,7 @@ use super::{
 use crate::constraints::TimedState;
 use crate::facility::Robot;
 use crate::leg::Hemisphere;
+use crate::session::Transfer;
 
 /// Summary of an encoded plan.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,13 +42,56 @@ fn check_input(input: &PlanInput) -> Result<(), PlanError> {
     if let Err(e) = input.record.goals.validate() {
         return bad(0, e.to_string());
     }
+    let gaps = input.legs.len().saturating_sub(1);
+    if !input.transfers.is_empty() && input.transfers.len() != gaps {
+        return bad(
+            0,
+            format!("{} transfers for {gaps} gaps", input.transfers.len()),
+        );
+    }
+    if input.record.transfers.len() != input.transfers.len() {
+        return bad(
+            0,
+            format!(
+                "the run record lists {} transfers, the plan has {}",
+                input.record.transfers.len(),
+                input.transfers.len()
+            ),
+        );
+    }
     for (k, w) in input.legs.windows(2).enumerate() {
-        let need = w[0].session.ramp_out.duration_ns + w[1].session.ramp_in.duration_ns;
+        let mut need = w[0].session.ramp_out.duration_ns + w[1].session.ramp_in.duration_ns;
+        let mut gap = gap;
+        if let (Some(t), Some(r)) = (input.transfers.get(k), input.record.transfers.get(k)) {
+            let (Some(first), Some(last)) = (t.states.first(), t.states.last()) else {
+                return bad(w[1].summary.id, format!("transfer {k} has no states"));
+            };
+            if first.ns != 0
+                || !transfers::at_rest(first)
+                || !transfers::at_rest(last)
+                || first.q != w[0].session.rest_after()
+                || last.q != w[1].session.rest_before()
+                || t.states.windows(2).any(|p| p[1].ns <= p[0].ns)
+            {
+                return bad(
+                    w[1].summary.id,
+                    format!(
+                        "transfer {k} does not go from rest at the ramp-out's end to rest at \
+                         the ramp-in's start in increasing time from 0"
+                    ),
+                );
+            }
+            if !(r.gap_s.is_finite() && r.gap_s >= 0.0) || r.gap != k {
+                return bad(w[1].summary.id, format!("transfer {k}: bad record"));
+            }
+            need += last.ns;
+            gap = r.gap_s;
+        }
         if to_ns(gap) < need {
             return bad(
                 input.legs[k + 1].summary.id,
                 format!(
-                    "leg gap {gap} s is shorter than the ramps on either side of it ({} s)",
+                    "leg gap {gap} s is shorter than the ramps (and transfer) in it ({} s)",
                     need as f64 * 1e-9
                 ),
             );
@@ -149,10 +194,21 @@ pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> 
         })
         .max(0.0);
     let mut sample_index = 0usize;
-    for leg in &input.legs {
+    for (k, leg) in input.legs.iter().enumerate() {
         w.leg(input, leg, start, sample_index)?;
         sample_index += leg.samples.len();
-        start += leg.samples[leg.samples.len() - 1].t + input.record.leg_gap_s;
+        let gap = input
+            .record
+            .transfers
+            .get(k)
+            .map_or(input.record.leg_gap_s, |r| r.gap_s);
+        let last_ns = to_ns(start) + to_ns(leg.samples[leg.samples.len() - 1].t);
+        start += leg.samples[leg.samples.len() - 1].t + gap;
+        if let (Some(t), Some(next)) = (input.transfers.get(k), input.legs.get(k + 1)) {
+            let from_ns = last_ns + leg.session.ramp_out.duration_ns;
+            let to_ns_ = to_ns(start) + to_ns(next.samples[0].t) - next.session.ramp_in.duration_ns;
+            w.transfer(input, k, t, from_ns, to_ns_)?;
+        }
     }
     w.finish()
 }
@@ -165,14 +221,15 @@ const FACILITY: usize = 5;
 const LEG: usize = 6;
 const VALIDATION: usize = 7;
 const COMBINED: usize = 8;
+const TRANSFER: [usize; 3] = [9, 10, 11];
 
 /// The MCAP writer with the plan's channels and per-topic sequence numbers.
 struct PlanWriter {
     w: mcap::Writer<Cursor<Vec<u8>>>,
     /// Channel id per topic, in [`TOPICS`] order.
-    channels: [u16; 9],
-    seq: [u32; 9],
-    counts: [u64; 9],
+    channels: [u16; 12],
+    seq: [u32; 12],
+    counts: [u64; 12],
     names: [[String; 6]; 2],
     frames: FrameIds,
 }
@@ -238,16 +295,19 @@ impl PlanWriter {
             (lg, "json"),
             (va, "json"),
             (jt, "cdr"),
+            (jt, "cdr"),
+            (jt, "cdr"),
+            (jt, "cdr"),
         ];
-        let mut channels = [0u16; 9];
+        let mut channels = [0u16; 12];
         for (k, (schema, encoding)) in schema_and_encoding.into_iter().enumerate() {
             channels[k] = w.add_channel(schema, TOPICS[k], encoding, &none)?;
         }
         Ok(Self {
             w,
             channels,
-            seq: [0; 9],
-            counts: [0; 9],
+            seq: [0; 12],
+            counts: [0; 12],
             names: Robot::BOTH.map(joint_names),
             frames: FrameIds::new(),
         })
@@ -384,6 +444,59 @@ impl PlanWriter {
             GoalShape::Combined => {
                 for m in &messages {
                     self.emit(COMBINED, goal_ns, &m.encode())?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The transfer of gap `gap` from plan time `from_ns` (the end of the ramp-out) to `to_ns`
+    /// (the start of the next ramp-in; the robots rest at its end until then), as goals shaped
+    /// for the run's controller ([`transfers`]), each logged at its first point.
+    fn transfer(
+        &mut self,
+        input: &PlanInput,
+        gap: usize,
+        t: &Transfer,
+        from_ns: u64,
+        to_ns: u64,
+    ) -> Result<(), PlanError> {
+        let mut states: Vec<TimedState> = t
+            .states
+            .iter()
+            .map(|s| TimedState {
+                ns: from_ns + s.ns,
+                ..*s
+            })
+            .collect();
+        let end = *states.last().expect("checked: a transfer has states");
+        if end.ns < to_ns {
+            states.push(TimedState { ns: to_ns, ..end });
+        }
+        let settings = &input.record.goals;
+        let goals = transfers::transfer_goal_states(
+            gap,
+            &states,
+            t.hold,
+            settings.controller.point_limit(),
+        )
+        .map_err(|e| PlanError::Input {
+            leg: input.record.transfers[gap].legs[1],
+            reason: e.to_string(),
+        })?;
+        for g in &goals {
+            let ns = g[0].ns;
+            let messages = goals::goal_messages(settings, g);
+            match settings.shape {
+                GoalShape::PerRobot => {
+                    for (r, m) in messages.iter().enumerate() {
+                        self.emit(TRANSFER[r], ns, &m.encode())?;
+                    }
+                }
+                GoalShape::Combined => {
+                    for m in &messages {
+                        self.emit(TRANSFER[2], ns, &m.encode())?;
+                    }
                 }
             }
         }

@@ -9,6 +9,8 @@
 //! | `/gp12_1/joint_states`, `/gp12_2/joint_states` | `sensor_msgs/msg/JointState` (cdr) | one per plan sample |
 //! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | per-robot goals ([`goals`]): one per leg, at the start of its ramp-in: ramp-in, the leg, ramp-out, from rest to rest, stamp 0, shaped for [`RunRecord::goals`] |
 //! | `/yrc1000/joint_trajectory` ([`goals::COMBINED_TOPIC`]) | `trajectory_msgs/msg/JointTrajectory` (cdr) | combined goals (MotoROS2 only): one 12-joint goal per leg, instead of the per-robot ones |
+//! | `/gp12_1/transfer_trajectory`, `/gp12_2/transfer_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | per-robot transfer goals ([`transfers`]): per gap, from rest at the end of leg k's ramp-out to rest at the start of leg k + 1's ramp-in, logged at its start, stamp 0; one goal per gap, or (point limit) consecutive goals cut at rest states and at the face-swap hold |
+//! | `/yrc1000/transfer_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | combined transfer goals (MotoROS2 only): 12 joints, instead of the per-robot ones |
 //! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample, 16 transforms from `world`: per robot `gp12_N/base`, `gp12_N/ee` and the link frames `gp12_N/link_1` … `gp12_N/link_6` ([`link_frame`]: origin at J_k, z towards J_{k+1}) |
 //! | `/facility` | `foxglove.SceneUpdate` (json) | the whole scene in one message, at each leg's first sample (and again at a sample where a link's length changed by more than 1 µm since the last one sent, which FK points never do): entity `facility` (room, lamp, beam, base columns; in `world`), per robot the entities `gp12_N/link_1` … `gp12_N/link_6` (the link's capsule, a cylinder J_k → J_{k+1} and a sphere at J_k, frame-locked to the link frame of the same name) and `gp12_N/tool` (camera; mock-up and support; frame-locked to the EE frame); lifetime 0, so each stays until the next leg's scene replaces it by id |
 //! | `/raffaello/leg` | `raffaello.Leg` (json) | one per leg, at its start: [`LegRecord`] |
@@ -23,10 +25,13 @@
 //! Log time, publish time and header stamps are *plan time*: nanoseconds from the start of
 //! the first leg, in facility seconds; the first leg is placed so that its ramp-in starts at
 //! plan time 0 or later (exactly 0 when its first sample is at its start). Legs follow one another in mission order;
-//! leg k + 1 starts [`RunRecord::leg_gap_s`] seconds after the last sample of leg k; the
-//! ramp-out of leg k and the ramp-in of leg k + 1 lie in that gap ([`crate::session`]; the
-//! moves between their rest states are not in the plan). Goals carry `header.stamp` 0 and are
-//! logged at the start of their ramp-in. Every channel's times are non-decreasing (strictly
+//! leg k + 1 starts [`RunRecord::leg_gap_s`] seconds after the last sample of leg k, or
+//! [`TransferRecord::gap_s`] when the gap's ramps and transfer need longer. In the gap: the
+//! ramp-out of leg k, the transfer (with the face-swap hold at a hemisphere change, and a rest
+//! at its end when the gap is longer than needed), the ramp-in of leg k + 1, each starting
+//! where and when the one before ends ([`crate::session`]). Goals carry `header.stamp` 0 and
+//! are logged at the start of their ramp-in; transfer goals at the start of their first
+//! point. Every channel's times are non-decreasing (strictly
 //! increasing within a leg), and messages are written in time order.
 //!
 //! Joint names on `joint_states` are `gp12_1/joint_s`, `…/joint_l`, `…/joint_u`,
@@ -48,6 +53,7 @@ pub mod goals;
 mod record;
 mod ros2;
 mod scene;
+pub mod transfers;
 
 pub use crate::constraints::to_ns;
 pub use cdr::{CdrError, CdrReader, CdrWriter};
@@ -60,6 +66,7 @@ pub use ros2::{
     JointTrajectoryPoint, Stamp, JOINT_STATE, JOINT_TRAJECTORY,
 };
 pub use scene::{Scene, Shape, ShapeKind};
+pub use transfers::{TransferRecord, TRANSFER_TOPICS};
 
 use std::path::PathBuf;
 
@@ -72,11 +79,11 @@ use crate::facility::Robot;
 use crate::leg::{Hemisphere, Scaling};
 use crate::optimise::legs::{LegStatus, MotionSummary};
 use crate::placement::X;
-use crate::session::LegSession;
+use crate::session::{LegSession, Transfer};
 use crate::validation::ValidationReport;
 
 /// Topic names, in the order their channels are registered.
-pub const TOPICS: [&str; 9] = [
+pub const TOPICS: [&str; 12] = [
     "/gp12_1/joint_states",
     "/gp12_2/joint_states",
     "/gp12_1/joint_trajectory",
@@ -86,6 +93,9 @@ pub const TOPICS: [&str; 9] = [
     "/raffaello/leg",
     "/raffaello/validation",
     goals::COMBINED_TOPIC,
+    transfers::TRANSFER_TOPICS[0],
+    transfers::TRANSFER_TOPICS[1],
+    transfers::TRANSFER_TOPICS[2],
 ];
 
 /// Frame id of the room (ground frame {G}).
@@ -266,6 +276,10 @@ pub struct PlanInput {
     pub scene: [Scene; 2],
     /// Legs in plan order.
     pub legs: Vec<PlanLeg>,
+    /// The transfer of every gap, in order (`transfers[k]` from the rest after leg k's
+    /// ramp-out to the rest before leg k + 1's ramp-in, states from `ns` 0), with
+    /// [`RunRecord::transfers`] saying the same of each; or none (a plan of synthetic legs).
+    pub transfers: Vec<Transfer>,
 }
 
 /// The `/raffaello/leg` record (JSON): the run's [`LegSummary`] and where the leg sits in

@@ -37,12 +37,17 @@ pub struct RunRecord {
     #[serde(default)]
     pub envelope: EnvelopeSettings,
     /// Pause between legs in facility time, s (≥ 0): from the last sample of a leg to the first
-    /// of the next. The ramp-out of the one and the ramp-in of the other lie in it.
+    /// of the next. The ramp-out of the one, the transfer and the ramp-in of the other lie in
+    /// it; a gap whose transfer needs longer grows ([`super::TransferRecord::gap_s`]).
     pub leg_gap_s: f64,
     /// The leg gap asked for, when the ramps needed a longer one ([`RunRecord::leg_gap_s`]
     /// then is the grown gap). Absent when the gap is as asked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub leg_gap_requested_s: Option<f64>,
+    /// The transfer of every gap between legs, in order (none in a plan of one leg, or of
+    /// synthetic legs written without transfers).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub transfers: Vec<super::TransferRecord>,
     /// The controller the goals are shaped for and how they are cut.
     #[serde(default)]
     pub goals: GoalSettings,
