@@ -270,7 +270,8 @@ pub fn map(
 ///
 /// # Errors
 ///
-/// [`RunError`] for invalid settings.
+/// [`RunError`] for invalid settings; [`RunError::Transfer`] when no transfer joins two
+/// consecutive legs of the plan.
 pub fn map_hosted(
     mission: &Mission,
     settings: &MapSettings,

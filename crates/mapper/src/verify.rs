@@ -19,6 +19,14 @@
 //! exactly, and the motion the controller plays through the goal points (MotoROS2 on whole
 //! milliseconds) stays within [`goals::RESAMPLE_TOLERANCE_RAD`] of the verified motion through
 //! the samples ([`goals::deviation`]).
+//!
+//! The transfers between legs are checked like the legs (`check_transfers`): the goals of each
+//! gap, joined in order, start at rest exactly at the last point of the leg's goal (its
+//! ramp-out) and end at rest exactly at the first point of the next leg's goal (its ramp-in);
+//! they pass the controller's goal checks, the facility's accelerations, and [`check_motion`]
+//! at the controller rate, with the mock-up face of the leg before up to the end of the
+//! face-swap hold and with that of the leg after from its start (a hemisphere change without a
+//! hold at rest is an issue). Their violations are [`VerifyReport::transfer_violations`].
 
 use thiserror::Error;
 

@@ -26,6 +26,7 @@ mod mission_families;
 mod mission_itokawa;
 mod mission_practice;
 mod plan_roundtrip;
+mod plan_transfers;
 mod preprocess_frames;
 mod preprocess_rates;
 mod preprocess_slicing;

@@ -58,8 +58,8 @@
 //!   ([`TransferSettings::max_iterations`]); when no route passes the result is
 //!   [`TransferError::NoRoute`].
 //! - A state is written every [`TransferSettings::sample_period_s`] (0.1 s): a transfer of
-//!   more than 20 s of motion has more than 200 points, MotoROS2's goal limit; cutting it
-//!   into goals is the plan writer's job.
+//!   more than 20 s of motion has more than 200 points, MotoROS2's goal limit; the plan
+//!   writer cuts it into goals at its rest states ([`crate::plan::transfers`]).
 //! - On the embedded run (12 legs, 11 gaps) nine gaps are straight lines of 1.7–4.7 s; the
 //!   two face swaps take 130 and 134 s (120 s of them the hold), found in 0.3 s for all gaps.
 
