@@ -260,7 +260,9 @@ fn check_transfers(
         }
         report.transfers += 1;
         let (first, last) = (states[0], states[states.len() - 1]);
-        if first != end || last != start {
+        // Position and time: a leg goal that does not end (start) at rest is the leg's issue;
+        // the transfer's own rest is checked below.
+        if (first.ns, first.q) != (end.ns, end.q) || (last.ns, last.q) != (start.ns, start.q) {
             push(
                 &topic,
                 format!(

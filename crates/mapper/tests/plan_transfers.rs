@@ -104,8 +104,9 @@ fn one_transfer_per_gap_joins_the_ramps_exactly_at_rest_and_the_plan_verifies() 
             rec.hemispheres,
             [a.summary.hemisphere, b.summary.hemisphere]
         );
-        // The gap as written: last sample of leg k to the first of leg k + 1.
-        let written = p.legs[k + 1].samples[0].ns - p.legs[k].samples.last().unwrap().ns;
+        // The gap as written: last sample of leg k to the start (t = 0) of leg k + 1 (its first
+        // sample is later when the ramp-in joins a sample further in).
+        let written = b.start_ns - p.legs[k].samples.last().unwrap().ns;
         assert!(
             (written as f64 * 1e-9 - rec.gap_s).abs() < 1e-6,
             "gap {k}: {written} ns, record {} s",
@@ -114,8 +115,9 @@ fn one_transfer_per_gap_joins_the_ramps_exactly_at_rest_and_the_plan_verifies() 
         assert!(rec.gap_s >= p.record.leg_gap_s);
         if rec.hemispheres[0] != rec.hemispheres[1] {
             swaps += 1;
-            assert_eq!(rec.hold_s, 120.0);
+            assert!((rec.hold_s - 120.0).abs() < 1e-9, "{}", rec.hold_s);
             let [h0, h1] = rec.hold_ns.unwrap();
+            assert_eq!(h1 - h0, 120_000_000_000);
             // Both robots rest at one configuration through the hold.
             for r in 0..2 {
                 let g = gap_goals(&p, plan::TRANSFER_TOPICS[r], k, r);
