@@ -13,7 +13,8 @@
 //! | the constraints (limits, reach, room, robot–robot, lamp) | [`constraints`] | eq. 2.24 |
 //! | cost, SQP on Clarabel QPs, slicer, certification | [`optimise`] | 2.3.3 |
 //! | the mission reproduced? (positions, attitudes, Sun, pixels) | [`validation`] | 2.3.4 |
-//! | the plan file (MCAP: ROS 2 messages, Foxglove scene) | [`plan`] | — |
+//! | ramps from rest into each leg and back to rest | [`session`] | — |
+//! | the plan file (MCAP: ROS 2 messages, goals per controller, Foxglove scene) | [`plan`] | — |
 //! | every sample and the motion between samples re-checked | [`verify`] | — |
 //!
 //! [`run::map`] runs the whole pipeline; the room, robots and lamp are a [`facility::Facility`].

@@ -155,10 +155,15 @@ pub enum RunError {
 /// One solved piece of a mission leg.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Piece {
-    /// The solver's outcome: leg, x, status, evaluation.
+    /// The solver's outcome: leg, x, status, evaluation (without the samples dropped at the
+    /// ramps' joins, [`Piece::ramp_dropped`]).
     pub outcome: LegOutcome,
     /// Why the piece is not in the plan, in words; `None` when it is.
     pub left_out: Option<String>,
+    /// Mission samples of a flyable piece the ramps cost: those dropped at its ends so that
+    /// the ramps join safely ([`session::leg_session`]), or all of them when no safe ramp
+    /// exists. 0 for pieces that cannot be flown.
+    pub ramp_dropped: usize,
 }
 
 impl Piece {
@@ -185,6 +190,9 @@ pub struct Coverage {
     pub hostable: usize,
     /// Mission samples inside pieces in the plan (overlaps counted once).
     pub mapped: usize,
+    /// Mission samples of flyable pieces left out of the plan for the ramps
+    /// ([`Piece::ramp_dropped`], summed).
+    pub ramp_dropped: usize,
 }
 
 /// Everything a run produced.
@@ -215,6 +223,7 @@ impl MapRun {
             mission_samples: self.plan.record.mission.samples,
             hostable: self.envelope.hostable(),
             mapped: seen.len(),
+            ramp_dropped: self.pieces.iter().map(|p| p.ramp_dropped).sum(),
         }
     }
 
@@ -284,14 +293,25 @@ pub fn map_hosted(
         .map(|(id, mut outcome)| {
             let mut left_out = left_out_reason(&outcome);
             let mut session = None;
+            let mut ramp_dropped = 0;
             if left_out.is_none() {
+                let n = outcome.leg.samples.len();
                 match ramps(&facility, id, &mut outcome, rate_hz) {
                     Ok(s) => session = Some(s),
                     Err(why) => left_out = Some(why),
                 }
+                ramp_dropped = match session {
+                    Some(_) => n - outcome.leg.samples.len(),
+                    None => n,
+                };
             }
             log_piece(&outcome, left_out.as_deref());
-            (Piece { left_out, outcome }, session)
+            let piece = Piece {
+                left_out,
+                outcome,
+                ramp_dropped,
+            };
+            (piece, session)
         })
         .unzip();
     let plan = plan_input(mission, &facility, settings, &pieces, sessions);

@@ -72,6 +72,14 @@ pub enum SessionError {
         /// What failed.
         error: ConstraintError,
     },
+    /// Fewer than 2 samples: nothing to ramp into.
+    #[error("leg {leg}: {samples} sample(s), a session needs at least 2")]
+    TooShort {
+        /// Plan leg id.
+        leg: usize,
+        /// Its samples.
+        samples: usize,
+    },
     /// Every ramp the acceleration limits allow violates a constraint.
     #[error(
         "leg {leg}: no safe ramp-{} (the first tried, {duration_s} s, violates {} by {:.3e} at \
@@ -131,8 +139,8 @@ pub struct TrimmedSession {
 ///
 /// # Errors
 ///
-/// [`SessionError`]: no ramp within the limits, constraints that cannot be set up, or no safe
-/// ramp within [`MAX_TRIM_SAMPLES`] of either end (or fewer than 2 samples left).
+/// [`SessionError`]: fewer than 2 samples, no ramp within the limits, constraints that cannot
+/// be set up, or no safe ramp within [`MAX_TRIM_SAMPLES`] of either end.
 pub fn leg_session(
     facility: &Facility,
     hemisphere: Hemisphere,
@@ -140,10 +148,13 @@ pub fn leg_session(
     states: &[LegEnd],
     rate_hz: f64,
 ) -> Result<TrimmedSession, SessionError> {
+    let n = states.len();
+    if n < 2 {
+        return Err(SessionError::TooShort { leg, samples: n });
+    }
     let c = Constraints::new(facility, hemisphere, CollisionModel::default())
         .map_err(|error| SessionError::Constraint { leg, error })?;
     let accel = facility.robots.clone().map(|r| r.accel_rad_s2);
-    let n = states.len();
     let max_trim = MAX_TRIM_SAMPLES.min(n.saturating_sub(2));
     let mut first_error = None;
     let mut ramp_in = None;
@@ -270,5 +281,31 @@ pub fn ramp_start_ns(ramp: &Ramp, join_ns: u64) -> u64 {
     match ramp.kind {
         RampKind::In => join_ns.saturating_sub(ramp.duration_ns),
         RampKind::Out => join_ns,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_leg_no_ramp_can_join_safely_is_an_error_not_a_ramp() {
+        let f = Facility::raffaello();
+        // S axis of GP12_1 at 3.2 rad, beyond its 170° limit, at every sample.
+        let mut q = [
+            [0.0, 0.3, 0.2, 0.0, 0.5, 0.0],
+            [0.0, 0.3, 0.2, 0.0, 0.5, 0.0],
+        ];
+        q[0][0] = 3.2;
+        let s = LegEnd {
+            q,
+            qdot: [[1e-3; 6]; 2],
+        };
+        let e = leg_session(&f, Hemisphere::North, 7, &[s; 4], 50.0).unwrap_err();
+        assert!(matches!(e, SessionError::Unsafe { leg: 7, .. }), "{e}");
+        assert!(e.to_string().contains("joint upper GP12_1"), "{e}");
+        let e = leg_session(&f, Hemisphere::North, 7, &[s], 50.0).unwrap_err();
+        assert_eq!(e, SessionError::TooShort { leg: 7, samples: 1 });
+        assert!(leg_session(&f, Hemisphere::North, 7, &[], 50.0).is_err());
     }
 }
