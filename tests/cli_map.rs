@@ -173,8 +173,17 @@ fn plan_is_byte_identical_for_any_thread_count() {
     );
     assert_mapped(&r);
     assert!(r.stdout.is_empty(), "--quiet printed: {}", r.stdout);
-    // Not a terminal, every piece converges, no RUST_LOG: nothing on stderr.
-    assert!(r.stderr.is_empty(), "{}", r.stderr);
+    // Not a terminal, every piece converges, no RUST_LOG: nothing on stderr but the two gaps
+    // that grow for their face swap.
+    let lines: Vec<&str> = r.stderr.lines().collect();
+    assert_eq!(lines.len(), 2, "{}", r.stderr);
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.contains("with the face swap") && l.contains("the leg gap grows")),
+        "{}",
+        r.stderr
+    );
     let one = std::fs::read(dir.path().join("one.mcap")).unwrap();
     assert!(one == *bytes, "plans differ between --threads 1 and 2");
 }
