@@ -60,12 +60,14 @@ fn a_sparse_independent_mission_gets_a_verified_plan_of_what_can_be_flown() {
     let dir = tempfile::tempdir().unwrap();
     let r = map_inclined(dir.path(), &["--json", "--quiet"]);
     // Every hostable piece is mapped: exit 0, nothing on stderr but the warnings of pieces
-    // kept at a stalled (feasible) point; the pieces no placement hosts are counted.
+    // kept at a stalled (feasible) point and of gaps grown for a face swap; the pieces no
+    // placement hosts are counted.
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(
         r.stderr
             .lines()
-            .all(|l| l.contains("WARN") && l.contains("stalled")),
+            .all(|l| l.contains("WARN")
+                && (l.contains("stalled") || l.contains("the leg gap grows"))),
         "{}",
         r.stderr
     );
