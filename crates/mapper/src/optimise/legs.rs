@@ -314,6 +314,21 @@ pub(crate) struct Piece<'c, 'a> {
     /// Starts from the hosting envelope ([`crate::envelope::HostedPiece::seeds`]), tried with
     /// the thesis' starts.
     pub(crate) seeds: &'c [X],
+    /// How hard to try.
+    pub(crate) effort: Effort,
+}
+
+/// How hard [`Piece::solve`] tries before it gives a piece up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Effort {
+    /// Every start: the thesis' starts, the envelope's seeds, the grid rescue, and a
+    /// full-resolution re-solve of a downsampled answer that violates a sample.
+    Full,
+    /// A trial of a piece the caller can do without (a run of stretches the envelope could
+    /// not hold with one placement): the thesis' starts only, and the full-resolution
+    /// re-solve only of a downsampled answer that was feasible on its own samples. A trial
+    /// that flies is certified like any piece.
+    Trial,
 }
 
 /// SQP iterations and leg evaluations spent on a piece.
@@ -364,6 +379,9 @@ impl Piece<'_, '_> {
         // The seeds also get their chance when the thesis' start stopped feasible but short of
         // a verdict (iteration or evaluation limit): that piece could not be flown either.
         let settled = matches!(report.status, SqpStatus::Converged | SqpStatus::Stalled(_));
+        if self.effort == Effort::Trial {
+            return Ok(report);
+        }
         if !self.seeds.is_empty() && (report.max_constraint > tol || !settled) {
             let (b, seeded) = sqp::multistart(make, self.seeds, &settings.sqp).map_err(sqp_err)?;
             tally.add_runs(&seeded);
@@ -402,7 +420,10 @@ impl Piece<'_, '_> {
             Ok(c) => c.max_constraint > 0.0,
             Err(_) => true,
         };
-        if self.indices.is_some() && violates(&check) {
+        // A trial's downsampled answer that is infeasible on its own samples is given up: the
+        // caller has the piece's stretches to fall back on.
+        let worth = self.effort == Effort::Full || report.max_constraint <= tol;
+        if self.indices.is_some() && worth && violates(&check) {
             let mut p =
                 LegProblem::new(self.core, self.cons, None, settings.cost).with_backoff(tol);
             let r = sqp::solve(&mut p, &report.x, &settings.sqp).map_err(sqp_err)?;
@@ -483,15 +504,26 @@ pub fn solve_one(
     parent: Option<usize>,
     depth: usize,
 ) -> LegOutcome {
-    solve_seeded(facility, leg, settings, &[], label, parent, depth)
+    solve_seeded(
+        facility,
+        leg,
+        settings,
+        &[],
+        Effort::Full,
+        label,
+        parent,
+        depth,
+    )
 }
 
 /// [`solve_one`], the SQP also started from `seeds`.
+#[allow(clippy::too_many_arguments)]
 fn solve_seeded(
     facility: &Facility,
     leg: &Leg,
     settings: &SolveSettings,
     seeds: &[X],
+    effort: Effort,
     label: String,
     parent: Option<usize>,
     depth: usize,
@@ -513,6 +545,7 @@ fn solve_seeded(
         settings,
         indices: indices.as_deref(),
         seeds,
+        effort,
     };
     let s = match piece.solve() {
         Ok(s) => s,
@@ -613,6 +646,7 @@ impl Tree<'_> {
             leg,
             settings,
             &seeds,
+            Effort::Full,
             label.clone(),
             parent,
             depth,
@@ -698,8 +732,13 @@ impl Tree<'_> {
     }
 
     /// A run of stretches of mission leg `leg`'s cut, the first of them its `first`-th: when
-    /// the run has more than one, it is solved whole first (no split) and kept when that
-    /// flies; otherwise each stretch is solved (or left out) on its own.
+    /// the run has more than one, it is tried whole first ([`Effort::Trial`]: the thesis'
+    /// start only, no split) and kept when that flies; otherwise each stretch is solved (or
+    /// left out) on its own. The trial is cheap on purpose: the envelope already found no
+    /// single placement for the run, and on the 32 generated families, the practice missions
+    /// and the embedded one (13 runs), the two trials that flew did so from the thesis'
+    /// start, while the grid rescue and re-solves of the eleven that failed were most of the
+    /// default run's solve time.
     fn solve_run(&self, leg: &Leg, first: usize, run: &[Stretch]) -> Vec<LegOutcome> {
         let (Some(s0), Some(s1)) = (run.first(), run.last()) else {
             return Vec::new();
@@ -718,6 +757,7 @@ impl Tree<'_> {
                     &piece,
                     self.settings,
                     &[],
+                    Effort::Trial,
                     label,
                     parent,
                     depth,
