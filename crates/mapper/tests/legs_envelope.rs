@@ -149,3 +149,43 @@ fn a_hover_the_envelope_holds_whole_is_solved_as_before() {
         .iter()
         .all(|p| p.in_plan() && p.outcome.depth == 0));
 }
+
+/// A run of hosted stretches that one placement holds after all (the envelope's grid is
+/// conservative) is tried whole and kept whole: practice_approach at δ_L = 1/669 in the
+/// embedded facility has such a run, and the trial flies from the thesis' start. Without the
+/// trial (or with a trial that never flies) each of its stretches is a piece of its own.
+#[test]
+fn a_run_one_placement_holds_is_kept_whole() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/missions/practice_approach/mission.csv");
+    let mission = raffaello_mapper::mission::Mission::from_csv(&path).unwrap();
+    let mut s = settings();
+    s.preprocess.length_scale = 1.0 / 669.0;
+    let run = run::map(&mission, &Facility::raffaello(), &s, None).unwrap();
+    check_cut("practice_approach @ 1/669", &run);
+    let mut whole_runs = 0;
+    for (index, leg) in run.legs.iter().enumerate() {
+        let stretches = run.envelope.stretches(leg, index);
+        for p in run
+            .pieces
+            .iter()
+            .filter(|p| p.in_plan() && p.outcome.leg.id == leg.id)
+        {
+            let at = positions(leg, &p.outcome.leg);
+            let (first, last) = (at[0], at[at.len() - 1]);
+            let held = stretches
+                .iter()
+                .filter(|st| {
+                    let [a, b] = st.samples();
+                    a <= last && first <= b
+                })
+                .count();
+            if held > 1 {
+                whole_runs += 1;
+                // Every sample of the stretches it holds is in the piece.
+                assert_eq!(at.len(), last - first + 1, "{}", p.outcome.label);
+            }
+        }
+    }
+    assert!(whole_runs >= 1, "no run of stretches was mapped whole");
+}
