@@ -6,7 +6,7 @@ use crate::config::{AutoScale, MapConfig};
 use raffaello_mapper::envelope::{Binding, Envelope};
 use raffaello_mapper::lamp::{self, LampChoice, LampSearchSettings};
 use raffaello_mapper::plan::LampRecord;
-use raffaello_mapper::run::{self, EnvelopeRun};
+use raffaello_mapper::run::{self, EnvelopeRun, MapRun};
 use raffaello_mapper::scale::{self, ScaleChoice, ScaleError, ScaleRow};
 
 /// The envelope of a run, and the searches that chose its lamp and its scale.
@@ -18,6 +18,9 @@ pub(crate) struct Hosted {
     pub(crate) search: Option<ScaleChoice>,
     /// `--lamp auto`: the pose chosen and how it and the facility's lamp score.
     pub(crate) lamp: Option<LampChoice>,
+    /// `--lamp auto` at a given scale: the search's map of the chosen pose, which is the run's
+    /// own (the solver need not run again).
+    pub(crate) mapped: Option<MapRun>,
 }
 
 /// The envelope of the configured run. With `--lamp auto` the lamp search runs first (at the
@@ -32,27 +35,49 @@ pub(crate) struct Hosted {
 /// A run that cannot start (the library's [`run::RunError`]), a lamp search that cannot
 /// (no `[lamp_region]`, a facility invalid at a pose), a facility file that cannot be written.
 pub(crate) fn resolve(config: &mut MapConfig) -> anyhow::Result<Result<Hosted, String>> {
-    let lamp = if config.auto_lamp {
-        Some(choose_lamp(config)?)
+    let (lamp, mut mapped) = if config.auto_lamp {
+        let (choice, run) = choose_lamp(config)?;
+        (Some(choice), Some(run))
     } else {
-        None
+        (None, None)
     };
     let (run, search) = match config.auto_scale.clone() {
-        None => (
-            run::envelope(&config.mission, &config.facility, &config.settings)?,
-            None,
-        ),
-        Some(auto) => match choose_scale(config, &auto)? {
-            Ok((choice, run)) => (run, Some(choice)),
-            Err(message) => return Ok(Err(message)),
+        // The lamp search mapped the chosen pose at this scale: its envelope is the run's.
+        None => match &mapped {
+            Some(m) => (
+                EnvelopeRun {
+                    facility: m.facility.clone(),
+                    legs: m.legs.clone(),
+                    envelope: m.envelope.clone(),
+                },
+                None,
+            ),
+            None => (
+                run::envelope(&config.mission, &config.facility, &config.settings)?,
+                None,
+            ),
         },
+        // The scale search may choose another scale than the lamp search ran at.
+        Some(auto) => {
+            mapped = None;
+            match choose_scale(config, &auto)? {
+                Ok((choice, run)) => (run, Some(choice)),
+                Err(message) => return Ok(Err(message)),
+            }
+        }
     };
-    Ok(Ok(Hosted { run, search, lamp }))
+    Ok(Ok(Hosted {
+        run,
+        search,
+        lamp,
+        mapped,
+    }))
 }
 
-/// `--lamp auto`: the search, its facility in `config`, the facility file written if asked.
-pub(crate) fn choose_lamp(config: &mut MapConfig) -> anyhow::Result<LampChoice> {
-    let choice = lamp::search(
+/// `--lamp auto`: the search, its facility in `config`, the facility file written if asked;
+/// with the search's map of the chosen pose at the configured settings.
+pub(crate) fn choose_lamp(config: &mut MapConfig) -> anyhow::Result<(LampChoice, MapRun)> {
+    let (choice, run) = lamp::search_mapped(
         &config.mission,
         &config.facility,
         &config.settings,
@@ -63,7 +88,7 @@ pub(crate) fn choose_lamp(config: &mut MapConfig) -> anyhow::Result<LampChoice> 
     if let Some(out) = &config.write_facility {
         crate::files::write(out, config.facility.to_toml().as_bytes(), &config.files)?;
     }
-    Ok(choice)
+    Ok((choice, run))
 }
 
 /// `--length-scale auto`: the scale search in the configured facility; its scale set in

@@ -467,6 +467,22 @@ pub fn search(
     settings: &MapSettings,
     search: &LampSearchSettings,
 ) -> Result<LampChoice, LampSearchError> {
+    search_mapped(mission, facility, settings, search).map(|(choice, _)| choice)
+}
+
+/// [`search`], and the run of [`run::map`] that scored the chosen pose: the run a caller
+/// mapping `mission` in [`LampChoice::facility`] at `settings` would get (equal to it, on any
+/// thread count), so that caller need not map it again.
+///
+/// # Errors
+///
+/// Those of [`search`].
+pub fn search_mapped(
+    mission: &Mission,
+    facility: &Facility,
+    settings: &MapSettings,
+    search: &LampSearchSettings,
+) -> Result<(LampChoice, MapRun), LampSearchError> {
     search.validate()?;
     settings.validate()?;
     let region = facility.lamp_region.ok_or(LampSearchError::NoRegion)?;
@@ -488,7 +504,7 @@ fn search_in_pool(
     region: LampRegion,
     settings: &MapSettings,
     search: &LampSearchSettings,
-) -> Result<LampChoice, LampSearchError> {
+) -> Result<(LampChoice, MapRun), LampSearchError> {
     let scaled = run::facility_at_length_scale(facility, settings.preprocess.length_scale)?;
     let legs = preprocess::legs(mission, &settings.preprocess).map_err(RunError::from)?;
     if legs.is_empty() {
@@ -548,47 +564,55 @@ fn search_in_pool(
     // Maps of the finalists. A finalist hosting fewer samples than the first cannot rank
     // before it (a plan maps hostable samples only), so it is not mapped.
     let top = hosted.first().map_or(0, |h| h.0);
-    let mut scores: Vec<([f64; 5], LampScore)> = Vec::new();
-    for (h, pose, run) in hosted.iter().take(search.finalists) {
-        if *h < top {
-            break;
-        }
-        scores.push((*pose, full.score(&at(*pose), run.clone())?));
+    // Each finalist's envelope is moved into its map; the maps are kept until the choice.
+    let finalists = hosted
+        .iter()
+        .take(search.finalists)
+        .filter(|h| h.0 >= top)
+        .count();
+    let mut scores: Vec<([f64; 5], LampScore, MapRun)> = Vec::new();
+    for (_, pose, run) in hosted.drain(..finalists) {
+        let (score, mapped) = full.score(&at(pose), run)?;
+        scores.push((pose, score, mapped));
         evaluations.maps += 1;
     }
-    let mut chosen: Option<(LampScore, Facility)> = None;
-    for (pose, s) in &scores {
-        if chosen.as_ref().is_none_or(|(c, _)| full_better(s, c)) {
-            chosen = Some((*s, at(*pose)));
+    let mut best: Option<usize> = None;
+    for (k, (_, s, _)) in scores.iter().enumerate() {
+        if best.is_none_or(|b| full_better(s, &scores[b].1)) {
+            best = Some(k);
         }
     }
-    // The facility's lamp: its finalist score, else a map on its shortlisted envelope, else a
-    // run of its own.
-    let baseline = match scores.iter().find(|(p, _)| *p == baseline_pose) {
-        Some((_, s)) => *s,
+    // The facility's lamp: its finalist's map (`Err`: at that index of `scores`), else a map
+    // on its shortlisted envelope, else a run of its own.
+    let (baseline, baseline_run) = match scores.iter().position(|(p, _, _)| *p == baseline_pose) {
+        Some(k) => (scores[k].1, Err(k)),
         None => {
             evaluations.maps += 1;
-            match hosted.iter().find(|h| h.1 == baseline_pose) {
-                Some((_, _, run)) => full.score(facility, run.clone())?,
+            let (s, r) = match hosted.iter().position(|h| h.1 == baseline_pose) {
+                Some(k) => full.score(facility, hosted.swap_remove(k).2)?,
                 None => full.score(facility, full.envelope(facility)?)?,
-            }
+            };
+            (s, Ok(r))
         }
     };
-    let (chosen, facility) = match chosen {
-        // The facility's lamp, inside the region, ranks before every finalist.
-        Some((c, _)) if baseline_in_region && full_better(&baseline, &c) => {
-            (baseline, facility.clone())
+    // The best finalist, unless the facility's lamp, inside the region, ranks before it.
+    let winner = best.filter(|&k| !(baseline_in_region && full_better(&baseline, &scores[k].1)));
+    let (chosen, facility, run) = match (winner, baseline_run) {
+        (Some(k), _) => {
+            let (pose, score, run) = scores.swap_remove(k);
+            (score, at(pose), run)
         }
-        Some(c) => c,
-        None => (baseline, facility.clone()),
+        (None, Ok(run)) => (baseline, facility.clone(), run),
+        (None, Err(k)) => (baseline, facility.clone(), scores.swap_remove(k).2),
     };
-    Ok(LampChoice {
+    let choice = LampChoice {
         chosen,
         baseline,
         baseline_in_region,
         facility,
         evaluations,
-    })
+    };
+    Ok((choice, run))
 }
 
 /// Whether `a` ranks strictly before `b`: more hostable, then more mapped, then less cost.
@@ -611,12 +635,12 @@ impl Full<'_> {
         Ok(run::envelope(self.mission, facility, self.settings)?)
     }
 
-    /// The map of `facility` on its envelope `hosted`.
+    /// The map of `facility` on its envelope `hosted`, and its score.
     fn score(
         &self,
         facility: &Facility,
         hosted: EnvelopeRun,
-    ) -> Result<LampScore, LampSearchError> {
+    ) -> Result<(LampScore, MapRun), LampSearchError> {
         let run: MapRun = run::map_hosted(self.mission, self.settings, hosted, None)?;
         let c = run.coverage();
         let cost = run
@@ -625,13 +649,14 @@ impl Full<'_> {
             .filter(|p| p.in_plan())
             .map(|p| p.outcome.cost)
             .sum();
-        Ok(LampScore {
+        let score = LampScore {
             pose: LampPose::of(&facility.lamp),
             mission_samples: c.mission_samples,
             hostable: c.hostable,
             mapped: c.mapped,
             cost,
-        })
+        };
+        Ok((score, run))
     }
 }
 

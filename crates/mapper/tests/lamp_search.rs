@@ -3,7 +3,9 @@
 //! an independent run of the mapper says, and is the same for any thread count.
 
 use raffaello_mapper::facility::{Facility, LampRegion};
-use raffaello_mapper::lamp::{search, LampChoice, LampScore, LampSearchError, LampSearchSettings};
+use raffaello_mapper::lamp::{
+    search, search_mapped, LampChoice, LampScore, LampSearchError, LampSearchSettings,
+};
 use raffaello_mapper::mission::generate::{Motion, Spec};
 use raffaello_mapper::mission::Mission;
 use raffaello_mapper::run::{self, MapSettings};
@@ -73,8 +75,14 @@ fn the_choice_is_in_the_region_ranks_first_and_is_the_same_on_any_thread_count()
     let region = f.lamp_region.unwrap();
     assert!(region.contains(&f.lamp));
     let one = search(&m, &f, &settings(1), &small()).unwrap();
-    let two = search(&m, &f, &settings(2), &small()).unwrap();
+    let (two, mapped) = search_mapped(&m, &f, &settings(2), &small()).unwrap();
     assert_eq!(one, two, "1 and 2 threads differ");
+    // The search's map of the chosen pose is the run a caller would make in its facility.
+    let again = run::map(&m, &two.facility, &settings(2), None).unwrap();
+    assert_eq!(mapped.facility, again.facility);
+    assert_eq!(mapped.envelope, again.envelope);
+    assert_eq!(mapped.plan, again.plan);
+    assert_eq!(mapped.coverage(), again.coverage());
     assert!(one.baseline_in_region);
     assert!(region.contains(&one.facility.lamp));
     assert!(at_least(&one.chosen, &one.baseline), "{one:?}");

@@ -21,7 +21,7 @@ pub(crate) fn run(args: &EnvelopeArgs) -> anyhow::Result<Outcome> {
     phases.done("read");
     if let Some(list) = &args.scan_scale {
         let lamp = if config.auto_lamp {
-            Some(hosting::choose_lamp(&mut config)?)
+            Some(hosting::choose_lamp(&mut config)?.0)
         } else {
             None
         };

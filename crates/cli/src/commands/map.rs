@@ -397,9 +397,17 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
             crate::outln!("{}", hosting::chosen_line(c))?;
         }
     }
-    let Hosted { run, search, lamp } = hosted;
+    let Hosted {
+        run,
+        search,
+        lamp,
+        mapped,
+    } = hosted;
     let show = !args.quiet && std::io::stderr().is_terminal();
-    let mut run = solve_with_progress(&config, run, show)?;
+    let mut run = match mapped {
+        Some(run) => run,
+        None => solve_with_progress(&config, run, show)?,
+    };
     run.plan.record.lamp = lamp.as_ref().map(hosting::lamp_record);
     tracing::info!("solved in {:.2} s", phases.elapsed_s());
     phases.done("solve");
