@@ -33,11 +33,13 @@ use crate::mission::Mission;
 use crate::optimise::legs::{
     self, LegOutcome, LegProgress, LegStatus, SolveSettings, SolveSettingsError,
 };
+use crate::plan::goals::{GoalError, GoalSettings};
 use crate::plan::{
     InputRecord, LegSummary, MissionRecord, PlanInput, PlanLeg, PlanSample, RunRecord, Scene,
     SkippedPiece, RUN_RECORD_FORMAT,
 };
 use crate::preprocess::{self, PreprocessError, PreprocessSettings, PreprocessSettingsError};
+use crate::session::{self, LegEnd, LegSession};
 use crate::validation;
 
 /// Tool name and version recorded in plans (the library and the `raffaello-map` command line
@@ -71,6 +73,8 @@ pub struct MapSettings {
     pub record_timings: bool,
     /// The hosting envelope computed before the solver ([`crate::envelope`]).
     pub envelope: EnvelopeSettings,
+    /// The controller the plan's goals are shaped for ([`crate::plan::goals`]).
+    pub goals: GoalSettings,
 }
 
 impl Default for MapSettings {
@@ -82,6 +86,7 @@ impl Default for MapSettings {
             leg_gap_s: 10.0,
             record_timings: false,
             envelope: EnvelopeSettings::default(),
+            goals: GoalSettings::default(),
         }
     }
 }
@@ -98,13 +103,15 @@ impl MapSettings {
     ///
     /// # Errors
     ///
-    /// [`RunError::Settings`], [`RunError::Solve`] or [`RunError::LegGap`] naming the value.
+    /// [`RunError::Settings`], [`RunError::Solve`], [`RunError::LegGap`] or [`RunError::Goals`]
+    /// naming the value.
     pub fn validate(&self) -> Result<(), RunError> {
         self.preprocess.validate()?;
         self.solve.validate()?;
         if !(self.leg_gap_s.is_finite() && self.leg_gap_s >= 0.0) {
             return Err(RunError::LegGap(self.leg_gap_s));
         }
+        self.goals.validate()?;
         Ok(())
     }
 }
@@ -140,15 +147,23 @@ pub enum RunError {
     /// The hosting envelope could not be computed.
     #[error("hosting envelope: {0}")]
     Envelope(#[from] EnvelopeError),
+    /// The goal settings are inconsistent.
+    #[error("goals: {0}")]
+    Goals(#[from] GoalError),
 }
 
 /// One solved piece of a mission leg.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Piece {
-    /// The solver's outcome: leg, x, status, evaluation.
+    /// The solver's outcome: leg, x, status, evaluation (without the samples dropped at the
+    /// ramps' joins, [`Piece::ramp_dropped`]).
     pub outcome: LegOutcome,
     /// Why the piece is not in the plan, in words; `None` when it is.
     pub left_out: Option<String>,
+    /// Mission samples of a flyable piece the ramps cost: those dropped at its ends so that
+    /// the ramps join safely ([`session::leg_session`]), or all of them when no safe ramp
+    /// exists. 0 for pieces that cannot be flown.
+    pub ramp_dropped: usize,
 }
 
 impl Piece {
@@ -175,6 +190,9 @@ pub struct Coverage {
     pub hostable: usize,
     /// Mission samples inside pieces in the plan (overlaps counted once).
     pub mapped: usize,
+    /// Mission samples of flyable pieces left out of the plan for the ramps
+    /// ([`Piece::ramp_dropped`], summed).
+    pub ramp_dropped: usize,
 }
 
 /// Everything a run produced.
@@ -205,6 +223,7 @@ impl MapRun {
             mission_samples: self.plan.record.mission.samples,
             hostable: self.envelope.hostable(),
             mapped: seen.len(),
+            ramp_dropped: self.pieces.iter().map(|p| p.ramp_dropped).sum(),
         }
     }
 
@@ -267,15 +286,35 @@ pub fn map_hosted(
     } = hosted;
     // The envelope cuts the legs and seeds their pieces; unhostable samples are not solved.
     let outcomes = legs::solve_hosted(&facility, &legs, &envelope, &settings.solve, progress);
-    let pieces: Vec<Piece> = outcomes
-        .into_iter()
-        .map(|outcome| {
-            let left_out = left_out_reason(&outcome);
+    let rate_hz = settings.solve.certify.rate_hz;
+    let (pieces, sessions): (Vec<Piece>, Vec<Option<LegSession>>) = outcomes
+        .into_par_iter()
+        .enumerate()
+        .map(|(id, mut outcome)| {
+            let mut left_out = left_out_reason(&outcome);
+            let mut session = None;
+            let mut ramp_dropped = 0;
+            if left_out.is_none() {
+                let n = outcome.leg.samples.len();
+                match ramps(&facility, id, &mut outcome, rate_hz) {
+                    Ok(s) => session = Some(s),
+                    Err(why) => left_out = Some(why),
+                }
+                ramp_dropped = match session {
+                    Some(_) => n - outcome.leg.samples.len(),
+                    None => n,
+                };
+            }
             log_piece(&outcome, left_out.as_deref());
-            Piece { left_out, outcome }
+            let piece = Piece {
+                left_out,
+                outcome,
+                ramp_dropped,
+            };
+            (piece, session)
         })
-        .collect();
-    let plan = plan_input(mission, &facility, settings, &pieces);
+        .unzip();
+    let plan = plan_input(mission, &facility, settings, &pieces, sessions);
     Ok(MapRun {
         facility,
         legs,
@@ -475,24 +514,77 @@ pub fn left_out_reason(o: &LegOutcome) -> Option<String> {
     })
 }
 
-/// The plan model of the pieces in the plan, and the run record.
+/// The ramps of a flyable piece (plan id `id`), with the samples outside safe joins dropped
+/// from `o` (leg, evaluation and mission range: the coverage counts what the plan holds);
+/// the reason in words when it has none ([`session::leg_session`]).
+fn ramps(
+    facility: &Facility,
+    id: usize,
+    o: &mut LegOutcome,
+    rate_hz: f64,
+) -> Result<LegSession, String> {
+    let states: Vec<LegEnd> = o
+        .eval
+        .samples
+        .iter()
+        .map(|s| LegEnd {
+            q: s.robots.map(|r| r.q),
+            qdot: s.robots.map(|r| r.qdot),
+        })
+        .collect();
+    if states.len() != o.leg.samples.len() || states.len() < 2 {
+        return Err("fewer than 2 samples to ramp into".into());
+    }
+    let t = session::leg_session(facility, o.leg.hemisphere, id, &states, rate_hz)
+        .map_err(|e| e.to_string())?;
+    let [a, b] = t.trim;
+    if a + b > 0 {
+        let n = states.len();
+        o.leg.samples.truncate(n - b);
+        o.leg.samples.drain(..a);
+        o.eval.samples.truncate(n - b);
+        o.eval.samples.drain(..a);
+        let first = o.leg.samples[0].mission_index;
+        let last = o.leg.samples[o.leg.samples.len() - 1].mission_index;
+        tracing::info!(
+            "piece {}: the ramps join {a} sample(s) after its start and {b} before its end (a \
+             constraint binds at the cut); mission samples {first}-{last} kept",
+            o.label
+        );
+        o.leg.mission_range = (first, last);
+    }
+    Ok(t.session)
+}
+
+/// The plan model of the pieces in the plan (with their ramps), and the run record.
 fn plan_input(
     mission: &Mission,
     facility: &Facility,
     settings: &MapSettings,
     pieces: &[Piece],
+    sessions: Vec<Option<LegSession>>,
 ) -> PlanInput {
     // The pieces in the plan are validated in parallel (rayon), in plan order; the target
     // rates of the mission are computed once for all of them.
     let rates = preprocess::target_angular_velocity(mission);
     let mut validated: Vec<Option<PlanLeg>> = pieces
         .par_iter()
+        .zip(sessions)
         .enumerate()
-        .map(|(id, piece)| {
-            piece.in_plan().then(|| {
-                let o = &piece.outcome;
-                plan_leg(id, o, mission, &rates, facility, settings.record_timings)
-            })
+        .map(|(id, (piece, session))| {
+            let o = &piece.outcome;
+            match (piece.in_plan(), session) {
+                (true, Some(session)) => Some(plan_leg(
+                    id,
+                    o,
+                    mission,
+                    &rates,
+                    facility,
+                    settings.record_timings,
+                    session,
+                )),
+                _ => None,
+            }
         })
         .collect();
     let mut legs = Vec::new();
@@ -528,6 +620,8 @@ fn plan_input(
             }
         }
     }
+    let sessions: Vec<&LegSession> = legs.iter().map(|l| &l.session).collect();
+    let (leg_gap_s, leg_gap_requested_s) = leg_gap(settings.leg_gap_s, &sessions);
     PlanInput {
         record: RunRecord {
             format: RUN_RECORD_FORMAT,
@@ -548,7 +642,9 @@ fn plan_input(
                 threads: None,
                 ..settings.envelope
             },
-            leg_gap_s: settings.leg_gap_s,
+            leg_gap_s,
+            leg_gap_requested_s,
+            goals: settings.goals,
             skipped,
             // A caller that chose the lamp with `lamp::search` records it here.
             lamp: None,
@@ -559,7 +655,22 @@ fn plan_input(
     }
 }
 
-/// One piece of the plan: its summary, validation and samples.
+/// The leg gap of the plan: `asked`, or the longest ramp-out + ramp-in pair when that is
+/// longer (rounded up to 0.1 s; said at warn level), and the gap asked for when it grew.
+fn leg_gap(asked: f64, sessions: &[&LegSession]) -> (f64, Option<f64>) {
+    let need = session::required_gap_s(sessions);
+    if need <= asked {
+        return (asked, None);
+    }
+    let grown = (need * 10.0).ceil() / 10.0;
+    tracing::warn!(
+        "the leg gap grows from {asked} s to {grown} s: the ramps out of one leg and into the \
+         next need {need:.1} s"
+    );
+    (grown, Some(asked))
+}
+
+/// One piece of the plan: its summary, validation, samples and ramps.
 fn plan_leg(
     id: usize,
     o: &LegOutcome,
@@ -567,6 +678,7 @@ fn plan_leg(
     rates: &[Vector3<f64>],
     facility: &Facility,
     record_timings: bool,
+    session: LegSession,
 ) -> PlanLeg {
     let validation =
         validation::validate_leg_with_mission_rates(facility, &o.leg, &o.eval, mission, rates);
@@ -604,6 +716,7 @@ fn plan_leg(
         },
         validation,
         samples,
+        session,
     }
 }
 
@@ -647,6 +760,24 @@ mod tests {
         let e = facility_at_length_scale(&f, -0.5).unwrap_err();
         assert!(matches!(e, RunError::Facility { .. }), "{e}");
         assert!(e.to_string().contains("-0.5"), "{e}");
+    }
+
+    #[test]
+    fn the_leg_gap_grows_when_the_ramps_need_more() {
+        let q = [[0.1; 6], [0.2; 6]];
+        let mut v = [[1e-3; 6]; 2];
+        let slow = session::LegEnd { q, qdot: v };
+        v[1][0] = 3.0; // 3 rad/s on GP12_2's S axis at 1 rad/s²: a 4.6 s ramp or longer
+        let fast = session::LegEnd { q, qdot: v };
+        let accel = Facility::raffaello().robots.map(|r| r.accel_rad_s2);
+        let a = session::leg_session_unchecked(&accel, 0, &slow, &fast).unwrap();
+        let b = session::leg_session_unchecked(&accel, 1, &fast, &slow).unwrap();
+        let need = a.ramp_out.duration_s() + b.ramp_in.duration_s();
+        assert!(need > 9.0, "{need}");
+        assert_eq!(leg_gap(20.0, &[&a, &b]), (20.0, None));
+        let (grown, asked) = leg_gap(5.0, &[&a, &b]);
+        assert_eq!(asked, Some(5.0));
+        assert!(grown >= need && grown < need + 0.1 + 1e-9, "{grown} {need}");
     }
 
     #[test]
