@@ -5,12 +5,13 @@ use crate::util::{run, run_in, run_in_env};
 use raffaello_mapper::facility::Facility;
 
 /// Every subcommand, in the order of `--help`.
-const SUBCOMMANDS: [&str; 11] = [
+const SUBCOMMANDS: [&str; 12] = [
     "map",
     "envelope",
     "verify",
     "inspect",
     "facility",
+    "urdf",
     "report",
     "fk",
     "ik",

@@ -184,10 +184,36 @@ fn json_summary_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let r = run_in(
         dir.path(),
-        &["map", "--json", "--out", "p.mcap", "--report", "rep"],
+        &[
+            "map", "--json", "--out", "p.mcap", "--report", "rep", "--rosbag", "bag",
+        ],
         "",
     );
     assert_mapped(&r);
+    // The rosbag2 bag: the plan's ROS topics alone, described by its metadata.yaml.
+    let bag = std::fs::read(dir.path().join("bag").join(plan::ROSBAG_FILE)).unwrap();
+    let yaml = std::fs::read_to_string(dir.path().join("bag/metadata.yaml")).unwrap();
+    assert_eq!(yaml, plan::rosbag_metadata_yaml(&bag).unwrap());
+    let topics: std::collections::BTreeSet<String> = mcap::Summary::read(&bag)
+        .unwrap()
+        .unwrap()
+        .channels
+        .values()
+        .map(|c| c.topic.clone())
+        .collect();
+    assert_eq!(
+        topics,
+        plan::ROS_TOPICS.iter().map(|t| t.to_string()).collect()
+    );
+    let full = std::fs::read(dir.path().join("p.mcap")).unwrap();
+    let count = |b: &[u8], topic: &str| {
+        mcap::MessageStream::new(b)
+            .unwrap()
+            .filter(|m| m.as_ref().unwrap().channel.topic == topic)
+            .count()
+    };
+    assert_eq!(count(&bag, "/tf"), count(&full, "/tf"));
+    assert!(count(&bag, "/tf") > 1000);
     let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(v["violations"], 0);
     assert_eq!(v["plan"], "p.mcap");
@@ -430,6 +456,34 @@ fn facility_prints_loadable_toml() {
     assert_eq!(r.code, 0);
     let f = Facility::from_toml_str(&r.stdout, "stdout").unwrap();
     assert_eq!(f, Facility::raffaello());
+}
+
+#[test]
+fn urdf_prints_the_cell_of_the_facility() {
+    use raffaello_mapper::leg::Hemisphere;
+    let f = Facility::raffaello();
+    let r = run(&["urdf"], "");
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(
+        r.stdout,
+        raffaello_mapper::urdf::cell_urdf(&f, Hemisphere::North)
+    );
+    let doc = roxmltree::Document::parse(&r.stdout).unwrap();
+    let links = doc.descendants().filter(|n| n.has_tag_name("link")).count();
+    assert_eq!(links, 20);
+    let south = run(&["urdf", "--hemisphere", "south"], "");
+    assert_eq!(
+        south.stdout,
+        raffaello_mapper::urdf::cell_urdf(&f, Hemisphere::South)
+    );
+    assert_ne!(south.stdout, r.stdout);
+    let dir = tempfile::tempdir().unwrap();
+    let w = run_in(dir.path(), &["urdf", "-o", "cell.urdf"], "");
+    assert_eq!((w.code, w.stdout.trim()), (0, "cell.urdf"));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("cell.urdf")).unwrap(),
+        r.stdout
+    );
 }
 
 #[test]

@@ -61,6 +61,9 @@ pub(crate) enum Command {
     Inspect(InspectArgs),
     /// Print the default facility (RAFFAELLO) as TOML; edit it and pass it with --facility.
     Facility(FacilityArgs),
+    /// Print the URDF of the cell (both GP12, camera, mock-up, lamp; collision geometry = the
+    /// capsule model), as the plan carries it on /robot_description.
+    Urdf(UrdfArgs),
     /// Write SVG figures and an index.html for a plan (joint angles, reach, manipulability,
     /// cost landscape, validation errors, room top view).
     Report(ReportArgs),
@@ -370,6 +373,12 @@ pub(crate) struct MapArgs {
     /// Also write the report figures (SVG + index.html) into DIR.
     #[arg(long, value_name = "DIR")]
     pub(crate) report: Option<PathBuf>,
+    /// Also write the plan's ROS 2 topics alone (joint states, trajectories, /tf as
+    /// tf2_msgs/msg/TFMessage, /robot_description) as a rosbag2 bag: DIR/metadata.yaml and
+    /// DIR/plan_0.mcap, for `ros2 bag play` and rosbag2 readers that refuse JSON channels.
+    /// Written only with a verified plan.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) rosbag: Option<PathBuf>,
     /// Pause between consecutive legs in facility time, seconds (for repositioning); in
     /// [0, 1e6].
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_leg_gap,
@@ -463,6 +472,30 @@ pub(crate) struct FacilityArgs {
     pub(crate) facility: Option<PathBuf>,
     /// Write the TOML to FILE instead of standard output (atomically: a temp file next to it,
     /// renamed over it). Must not be the --facility file.
+    #[arg(long, short, value_name = "FILE")]
+    pub(crate) out: Option<PathBuf>,
+}
+
+/// Mock-up face of `urdf`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum HemisphereArg {
+    /// Northern legs: the mock-up on face A.
+    North,
+    /// Southern legs: the mock-up on face B.
+    South,
+}
+
+/// Options of `urdf`.
+#[derive(Debug, Clone, ClapArgs)]
+pub(crate) struct UrdfArgs {
+    /// The cell of this facility file instead of the default (RAFFAELLO).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) facility: Option<PathBuf>,
+    /// The mock-up's face: the one of northern or of southern legs.
+    #[arg(long, value_enum, default_value_t = HemisphereArg::North)]
+    pub(crate) hemisphere: HemisphereArg,
+    /// Write the URDF to FILE instead of standard output (atomically). Must not be the
+    /// --facility file.
     #[arg(long, short, value_name = "FILE")]
     pub(crate) out: Option<PathBuf>,
 }

@@ -11,4 +11,5 @@ pub(crate) mod jsonl;
 pub(crate) mod man;
 pub(crate) mod map;
 pub(crate) mod report;
+pub(crate) mod urdf;
 pub(crate) mod verify;

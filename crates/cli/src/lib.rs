@@ -53,6 +53,7 @@ fn run(args: cli::Args) -> anyhow::Result<Outcome> {
         Some(Command::Verify(a)) => commands::verify::run(&a),
         Some(Command::Inspect(a)) => commands::inspect::run(&a),
         Some(Command::Facility(a)) => commands::facility::run(&a, io::stdout().lock()),
+        Some(Command::Urdf(a)) => commands::urdf::run(&a, io::stdout().lock()),
         Some(Command::Report(a)) => commands::report::run(&a),
         Some(Command::ExportMission(a)) => commands::export_mission::run(&a),
         Some(Command::Completions(a)) => commands::completions::run(&a, io::stdout().lock()),

@@ -15,6 +15,7 @@
 //! | the mission reproduced? (positions, attitudes, Sun, pixels) | [`validation`] | 2.3.4 |
 //! | the plan file (MCAP: ROS 2 messages, Foxglove scene) | [`plan`] | — |
 //! | every sample and the motion between samples re-checked | [`verify`] | — |
+//! | the cell as a URDF (RViz, MoveIt, `robot_state_publisher`) | [`urdf`] | — |
 //!
 //! [`run::map`] runs the whole pipeline; the room, robots and lamp are a [`facility::Facility`].
 //!
@@ -64,5 +65,6 @@ pub mod run;
 pub mod scale;
 #[doc(hidden)]
 pub mod testing;
+pub mod urdf;
 pub mod validation;
 pub mod verify;

@@ -12,7 +12,7 @@ use raffaello_mapper::leg::{Hemisphere, Scaling};
 use raffaello_mapper::optimise::legs::{LegStatus, SolveSettings};
 use raffaello_mapper::plan::{
     self, InputRecord, JointState, JointTrajectory, LegSummary, MissionRecord, PlanInput, PlanLeg,
-    PlanSample, RunRecord, Scene, RUN_RECORD_FORMAT, TOPICS,
+    PlanSample, RunRecord, Scene, StringMessage, TfMessage, RUN_RECORD_FORMAT, TOPICS,
 };
 use raffaello_mapper::preprocess::PreprocessSettings;
 use raffaello_mapper::validation::ValidationReport;
@@ -83,7 +83,7 @@ fn leg(id: usize, n: usize, dt: f64, hemisphere: Hemisphere) -> PlanLeg {
     }
 }
 
-fn input() -> PlanInput {
+pub(crate) fn input() -> PlanInput {
     let f = Facility::raffaello();
     PlanInput {
         record: RunRecord {
@@ -158,6 +158,31 @@ fn every_message_decodes_back_to_the_input() {
                 let r = usize::from(topic.starts_with("/gp12_2"));
                 trajs[r].push(JointTrajectory::decode(&m.data).unwrap());
             }
+            "/tf" => {
+                assert_eq!(schema.name, "tf2_msgs/msg/TFMessage");
+                assert_eq!(
+                    (
+                        schema.encoding.as_str(),
+                        m.channel.message_encoding.as_str()
+                    ),
+                    ("ros2msg", "cdr")
+                );
+                assert!(!TfMessage::decode(&m.data).unwrap().transforms.is_empty());
+            }
+            "/robot_description" => {
+                assert_eq!(schema.name, "std_msgs/msg/String");
+                assert_eq!(
+                    (
+                        schema.encoding.as_str(),
+                        m.channel.message_encoding.as_str()
+                    ),
+                    ("ros2msg", "cdr")
+                );
+                assert!(StringMessage::decode(&m.data)
+                    .unwrap()
+                    .data
+                    .contains("<robot"));
+            }
             _ => {
                 assert_eq!(m.channel.message_encoding, "json");
                 assert_eq!(schema.encoding, "jsonschema");
@@ -167,6 +192,9 @@ fn every_message_decodes_back_to_the_input() {
     }
     assert_eq!(per_topic["/gp12_1/joint_states"].0 as usize, n);
     assert_eq!(per_topic["/tf"].0 as usize, n);
+    assert_eq!(per_topic["/foxglove/tf"].0 as usize, n);
+    // One URDF per mock-up face in use (leg 0 north, leg 1 south).
+    assert_eq!(per_topic["/robot_description"].0, 2);
     // The test links are rigid: one scene per leg.
     assert_eq!(per_topic["/facility"].0, 2);
     assert_eq!(per_topic["/raffaello/leg"].0, 2);
@@ -209,7 +237,7 @@ fn every_message_decodes_back_to_the_input() {
     assert_eq!(summary.metadata_indexes.len(), 2);
     assert_eq!(
         summary.stats.as_ref().unwrap().message_count as usize,
-        3 * n + 2 + 2 * 2 + 4
+        4 * n + 2 + 2 * 2 + 4 + 2
     );
     let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[1]).unwrap();
     assert_eq!(meta.name, "facility");
@@ -343,18 +371,24 @@ with open(sys.argv[1], "rb") as f:
     reader = make_reader(f, decoder_factories=[DecoderFactory()])
     for schema, channel, message, ros in reader.iter_decoded_messages(
             topics=["/gp12_1/joint_states", "/gp12_2/joint_states",
-                    "/gp12_1/joint_trajectory", "/gp12_2/joint_trajectory"]):
+                    "/gp12_1/joint_trajectory", "/gp12_2/joint_trajectory",
+                    "/tf", "/robot_description"]):
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         if channel.topic.endswith("joint_states"):
             assert len(ros.name) == 6 and len(ros.position) == 6, ros
             assert ros.header.stamp.sec * 10**9 + ros.header.stamp.nanosec == message.log_time
+        elif channel.topic == "/tf":
+            assert len(ros.transforms) == 33, len(ros.transforms)
+            assert ros.transforms[20].child_frame_id == "gp12_1/link_5_b"
+        elif channel.topic == "/robot_description":
+            assert ros.data.startswith("<?xml")
         else:
             assert len(ros.points) > 0 and len(ros.points[0].positions) == 6
-    for schema, channel, message in reader.iter_messages(topics=["/tf", "/facility"]):
+    for schema, channel, message in reader.iter_messages(topics=["/foxglove/tf", "/facility"]):
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
         assert channel.message_encoding == "json" and schema.encoding == "jsonschema"
         payload = json.loads(message.data)
-        if channel.topic == "/tf":
+        if channel.topic == "/foxglove/tf":
             frames = [t["child_frame_id"] for t in payload["transforms"]]
             assert len(frames) == 16 and "gp12_2/link_6" in frames, frames
         else:
@@ -362,6 +396,7 @@ with open(sys.argv[1], "rb") as f:
             assert len(ids) == 15 and "gp12_1/link_1" in ids, ids
     summary = reader.get_summary()
     assert len(summary.chunk_indexes) >= 1
+    assert reader.get_header().profile == "ros2"
     meta = {m.name: m.metadata for m in reader.iter_metadata()}
     assert "toml" in meta["facility"], meta.keys()
 print(" ".join(f"{k}={v}" for k, v in sorted(counts.items())))
@@ -399,12 +434,14 @@ fn official_python_readers_decode_the_plan() {
     assert!(stdout.contains("/gp12_1/joint_states=65"), "{stdout}");
     assert!(stdout.contains("/gp12_2/joint_trajectory=2"), "{stdout}");
     assert!(stdout.contains("/tf=65"), "{stdout}");
+    assert!(stdout.contains("/foxglove/tf=65"), "{stdout}");
+    assert!(stdout.contains("/robot_description=2"), "{stdout}");
     assert!(stdout.contains("/facility=2"), "{stdout}");
 }
 
 /// Legs whose poses and joint points come from the facility's forward kinematics, as the
 /// mapper hands them over.
-fn fk_input() -> PlanInput {
+pub(crate) fn fk_input() -> PlanInput {
     let f = Facility::raffaello();
     let mut inp = input();
     for l in &mut inp.legs {
@@ -477,21 +514,21 @@ fn quat(v: &Value) -> UnitQuaternion<f64> {
 /// JSON payloads with their log times, ns.
 type Timed = Vec<(u64, Value)>;
 
-/// The `/tf` and `/facility` payloads as JSON with their log times, checked against the
-/// schemas the file embeds.
+/// The `/foxglove/tf` and `/facility` payloads as JSON with their log times, checked against
+/// the schemas the file embeds.
 fn scene_messages(bytes: &[u8]) -> (Timed, Timed) {
     let (mut tf, mut sc) = (Vec::new(), Vec::new());
     for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
         let topic = m.channel.topic.as_str();
-        if topic != "/tf" && topic != "/facility" {
+        if topic != "/foxglove/tf" && topic != "/facility" {
             continue;
         }
         let schema: Value =
             serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
         let v: Value = serde_json::from_slice(&m.data).unwrap();
         check_schema(&schema, &v, topic);
-        if topic == "/tf" {
+        if topic == "/foxglove/tf" {
             tf.push((m.log_time, v));
         } else {
             sc.push((m.log_time, v));
@@ -591,9 +628,14 @@ fn facility_sends_the_whole_scene_once_per_leg() {
                 let mid = v3(&c["pose"]["position"]);
                 assert!((mid - Vector3::new(0.0, 0.0, len / 2.0)).norm() < 1e-12);
                 assert!(quat(&c["pose"]["orientation"]).angle() < 1e-12);
-                let sp = &x["spheres"].as_array().unwrap()[0];
-                assert_eq!(v3(&sp["pose"]["position"]), Vector3::zeros());
-                assert_eq!(v3(&sp["size"]), Vector3::new(d, d, d));
+                // The capsule's end balls at J_{k-1} and J_k.
+                let sp = x["spheres"].as_array().unwrap();
+                assert_eq!(sp.len(), 2);
+                assert_eq!(v3(&sp[0]["pose"]["position"]), Vector3::zeros());
+                assert_eq!(v3(&sp[1]["pose"]["position"]), Vector3::new(0.0, 0.0, len));
+                for b in sp {
+                    assert_eq!(v3(&b["size"]), Vector3::new(d, d, d));
+                }
             }
             let tool = &e[7 * r + 7];
             assert_eq!(tool["id"], format!("gp12_{}/tool", r + 1).as_str());

@@ -364,7 +364,28 @@ fn preflight(args: &MapArgs, config: &MapConfig) -> anyhow::Result<()> {
     if let Some(dir) = &args.report {
         crate::files::prepare_dir(dir, "--report")?;
     }
+    if let Some(dir) = &args.rosbag {
+        crate::files::prepare_dir(dir, "--rosbag")?;
+        for name in [plan::ROSBAG_FILE, "metadata.yaml"] {
+            config.files.check_output(&dir.join(name), "--rosbag")?;
+        }
+    }
     config.check_plan_size(args)
+}
+
+/// The plan's ROS 2 topics as a rosbag2 bag in `dir`: the MCAP first, then `metadata.yaml`
+/// (a bag is complete once its metadata is there).
+fn write_rosbag(
+    dir: &std::path::Path,
+    input: &plan::PlanInput,
+    files: &crate::files::Inputs,
+) -> anyhow::Result<()> {
+    let options = plan::EncodeOptions { ros_only: true };
+    let (bytes, _) = plan::encode_with(input, &options)?;
+    let yaml = plan::rosbag_metadata_yaml(&bytes)?;
+    crate::files::write(&dir.join(plan::ROSBAG_FILE), &bytes, files)?;
+    crate::files::write(&dir.join("metadata.yaml"), yaml.as_bytes(), files)?;
+    Ok(())
 }
 
 /// Run the command.
@@ -440,6 +461,9 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
     } else {
         None
     };
+    if let (Some(dir), true) = (&args.rosbag, verified) {
+        write_rosbag(dir, &run.plan, files)?;
+    }
     phases.done("write");
     if let Some(dir) = &args.report {
         crate::commands::report::write_report(dir, &bytes, &run, files).map_err(|e| {

@@ -410,6 +410,12 @@ impl Constraints {
         c
     }
 
+    /// The lamp's two capsules in {G}: its body (aperture → back end along the beam axis) and
+    /// its stand (from the floor under the aperture centre up to it).
+    pub fn lamp_capsules(&self) -> [Capsule; 2] {
+        [self.lamp_body, self.lamp_stand]
+    }
+
     /// Values of one sample's rows into `out` (length [`Constraints::rows_per_sample`]), with
     /// the capsule distances of `backend` for every pair.
     ///
@@ -676,7 +682,7 @@ impl Constraints {
 /// Capsule radii of both robots (base column, six links, payload), checked finite and ≥ 0.
 /// The payload of GP12₁ is the camera body, a ball reaching the far corner of its box from the
 /// optical centre; that of GP12₂ the mock-up, a ball of its largest semi-axis.
-fn capsule_radii(facility: &Facility) -> Result<[[f64; 8]; 2], ConstraintError> {
+pub(crate) fn capsule_radii(facility: &Facility) -> Result<[[f64; 8]; 2], ConstraintError> {
     let cam = facility.camera.body_size_m;
     let cam_r = (cam[0] * cam[0] + 0.25 * cam[1] * cam[1] + 0.25 * cam[2] * cam[2]).sqrt();
     let semi = facility.mockup.semi_axes();

@@ -9,7 +9,7 @@ use gp12_kin::Joints;
 
 use super::{
     foxglove, joint_names, JointState, JointTrajectory, LegRecord, PlanError, RunRecord,
-    ValidationRecord, RUN_RECORD_FORMAT,
+    StringMessage, TfMessage, ValidationRecord, RUN_RECORD_FORMAT,
 };
 use crate::facility::Robot;
 
@@ -72,8 +72,8 @@ fn joints(v: &[f64], topic: &str, seq: u32, what: &str) -> Result<Joints, PlanEr
 }
 
 /// Read a plan written by [`encode`](super::encode), decoding every message (CDR by
-/// [`CdrReader`](super::CdrReader), JSON by serde, `/tf` and `/facility` into the Foxglove
-/// message structures) and checking the structure: both robots' joint states at the same
+/// [`CdrReader`](super::CdrReader), JSON by serde, `/foxglove/tf` and `/facility` into the
+/// Foxglove message structures) and checking the structure: both robots' joint states at the same
 /// times, six named joints, times increasing within each leg, legs covering the joint states
 /// in order.
 ///
@@ -195,6 +195,13 @@ fn messages(bytes: &[u8]) -> Result<Decoded, PlanError> {
                     .map_err(|e| message_error(topic, seq, e.to_string()))?,
             ),
             "/tf" => {
+                TfMessage::decode(data).map_err(|e| message_error(topic, seq, e.to_string()))?;
+            }
+            "/robot_description" => {
+                StringMessage::decode(data)
+                    .map_err(|e| message_error(topic, seq, e.to_string()))?;
+            }
+            "/foxglove/tf" => {
                 serde_json::from_slice::<foxglove::FrameTransforms<'_>>(data)
                     .map_err(|e| message_error(topic, seq, e.to_string()))?;
             }

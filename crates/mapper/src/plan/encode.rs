@@ -8,20 +8,33 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::json;
 
+use super::rosbag::qos_yaml;
 use super::scene::ROBOT_COLORS;
 use super::{
     base_frame, ee_frame, foxglove, joint_names, joint_state_schema, joint_trajectory_schema,
-    link_frame, sha256_hex, to_ns, Header, JointState, JointTrajectory, JointTrajectoryPoint,
-    LegRecord, PlanError, PlanInput, PlanLeg, PlanSample, Scene, Shape, ShapeKind, Stamp,
-    ValidationRecord, JOINT_STATE, JOINT_TRAJECTORY, TOPICS, WORLD_FRAME,
+    link_frame, sha256_hex, string_schema, tf_message_schema, to_ns, Header, JointState,
+    JointTrajectory, JointTrajectoryPoint, LegRecord, PlanError, PlanInput, PlanLeg, PlanSample,
+    Scene, Shape, ShapeKind, Stamp, StringMessage, TfMessage, TransformStamped, ValidationRecord,
+    JOINT_STATE, JOINT_TRAJECTORY, STRING, TF_MESSAGE, TOPICS, WORLD_FRAME,
 };
-use crate::facility::Robot;
+use crate::facility::{Facility, Robot};
 use crate::leg::Hemisphere;
+use crate::urdf;
+
+/// How to write a plan.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EncodeOptions {
+    /// Only the ROS 2 topics ([`ROS_TOPICS`](super::ROS_TOPICS): CDR messages with
+    /// `ros2msg` schemas), for rosbag2 readers that refuse JSON channels; the Foxglove scene,
+    /// the JSON transforms and the leg and validation records are left out, so
+    /// [`read`](super::read) refuses the file (it is no plan `verify` can check).
+    pub ros_only: bool,
+}
 
 /// Summary of an encoded plan.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct EncodeSummary {
-    /// Messages per topic, in [`TOPICS`] order.
+    /// Messages per topic written, in [`TOPICS`] order.
     pub messages: Vec<(String, u64)>,
     /// Chunks written.
     pub chunks: usize,
@@ -99,15 +112,36 @@ fn json_schema_of(title: &str, description: &str) -> String {
     .to_string()
 }
 
-/// Encode a plan into MCAP bytes, in memory (the caller writes them where it wants).
+/// Encode a plan into MCAP bytes, in memory (the caller writes them where it wants): every
+/// topic of [`TOPICS`], the default [`EncodeOptions`].
 ///
 /// # Errors
 ///
 /// [`PlanError::Input`] for inconsistent legs (empty, times not increasing, non-finite
-/// joints), [`PlanError::Mcap`] if the MCAP writer fails.
+/// joints) or a facility TOML that does not load, [`PlanError::Mcap`] if the MCAP writer
+/// fails.
 pub fn encode(input: &PlanInput) -> Result<(Vec<u8>, EncodeSummary), PlanError> {
+    encode_with(input, &EncodeOptions::default())
+}
+
+/// Encode a plan with `options` (e.g. ROS topics only).
+///
+/// # Errors
+///
+/// As [`encode`].
+pub fn encode_with(
+    input: &PlanInput,
+    options: &EncodeOptions,
+) -> Result<(Vec<u8>, EncodeSummary), PlanError> {
     check_input(input)?;
-    let mut w = PlanWriter::new(&input.record.tool)?;
+    let facility = Facility::from_toml_str(&input.facility_toml, "plan input").map_err(|e| {
+        PlanError::Input {
+            leg: 0,
+            reason: format!("facility TOML: {e}"),
+        }
+    })?;
+    let urdfs = [Hemisphere::North, Hemisphere::South].map(|h| urdf::cell_urdf(&facility, h));
+    let mut w = PlanWriter::new(&input.record.tool, options.ros_only, urdfs)?;
     // Metadata first, so a streaming reader sees them before the messages.
     w.metadata(input)?;
     let mut start = 0.0f64;
@@ -127,28 +161,36 @@ const TF: usize = 4;
 const FACILITY: usize = 5;
 const LEG: usize = 6;
 const VALIDATION: usize = 7;
+const FOXGLOVE_TF: usize = 8;
+const ROBOT_DESCRIPTION: usize = 9;
+const N_TOPICS: usize = TOPICS.len();
 
 /// The MCAP writer with the plan's channels and per-topic sequence numbers.
 struct PlanWriter {
     w: mcap::Writer<Cursor<Vec<u8>>>,
-    /// Channel id per topic, in [`TOPICS`] order.
-    channels: [u16; 8],
-    seq: [u32; 8],
-    counts: [u64; 8],
+    /// Channel id per topic, in [`TOPICS`] order (`None`: not written, ROS-only).
+    channels: [Option<u16>; N_TOPICS],
+    seq: [u32; N_TOPICS],
+    counts: [u64; N_TOPICS],
     names: [[String; 6]; 2],
     frames: FrameIds,
+    /// The cell's URDF per hemisphere (`[North, South]`), for `/robot_description`.
+    urdf: [String; 2],
+    /// Hemisphere of the URDF last sent.
+    sent_hemisphere: Option<Hemisphere>,
 }
 
 impl PlanWriter {
     /// The writer (single-threaded zstd level 1, 1 MiB chunks, fixed library string) with the
     /// schemas and channels registered in [`TOPICS`] order.
-    fn new(tool: &str) -> Result<Self, PlanError> {
+    fn new(tool: &str, ros_only: bool, urdf: [String; 2]) -> Result<Self, PlanError> {
         let library = format!(
             "{} (mcap-rust {})",
             tool,
             mcap::LIBRARY_IDENTIFIER.trim_start_matches("mcap-rust/")
         );
         let mut w = mcap::WriteOptions::new()
+            .profile("ros2")
             .compression(Some(mcap::Compression::Zstd))
             .compression_threads(0)
             .compression_level(1)
@@ -161,56 +203,78 @@ impl PlanWriter {
             "ros2msg",
             joint_trajectory_schema().as_bytes(),
         )?;
-        let tf = w.add_schema(
-            foxglove::FRAME_TRANSFORMS,
-            "jsonschema",
-            foxglove::frame_transforms_schema().as_bytes(),
-        )?;
-        let sc = w.add_schema(
-            foxglove::SCENE_UPDATE,
-            "jsonschema",
-            foxglove::scene_update_schema().as_bytes(),
-        )?;
-        let lg = w.add_schema(
-            "raffaello.Leg",
-            "jsonschema",
-            json_schema_of(
-                "raffaello.Leg",
-                "One leg of the plan: range, solution x, optimiser status",
-            )
-            .as_bytes(),
-        )?;
-        let va = w.add_schema(
-            "raffaello.Validation",
-            "jsonschema",
-            json_schema_of(
-                "raffaello.Validation",
-                "Largest validation errors of one leg",
-            )
-            .as_bytes(),
-        )?;
-        let none = BTreeMap::new();
-        let schema_and_encoding = [
-            (js, "cdr"),
-            (js, "cdr"),
-            (jt, "cdr"),
-            (jt, "cdr"),
-            (tf, "json"),
-            (sc, "json"),
-            (lg, "json"),
-            (va, "json"),
+        let tf = w.add_schema(TF_MESSAGE, "ros2msg", tf_message_schema().as_bytes())?;
+        let rd = w.add_schema(STRING, "ros2msg", string_schema().as_bytes())?;
+        let mut schema_and_encoding: [Option<(u16, &str)>; N_TOPICS] = [
+            Some((js, "cdr")),
+            Some((js, "cdr")),
+            Some((jt, "cdr")),
+            Some((jt, "cdr")),
+            Some((tf, "cdr")),
+            None,
+            None,
+            None,
+            None,
+            Some((rd, "cdr")),
         ];
-        let mut channels = [0u16; 8];
-        for (k, (schema, encoding)) in schema_and_encoding.into_iter().enumerate() {
-            channels[k] = w.add_channel(schema, TOPICS[k], encoding, &none)?;
+        if !ros_only {
+            let ft = w.add_schema(
+                foxglove::FRAME_TRANSFORMS,
+                "jsonschema",
+                foxglove::FRAME_TRANSFORMS_SCHEMA.as_bytes(),
+            )?;
+            let sc = w.add_schema(
+                foxglove::SCENE_UPDATE,
+                "jsonschema",
+                foxglove::SCENE_UPDATE_SCHEMA.as_bytes(),
+            )?;
+            let lg = w.add_schema(
+                "raffaello.Leg",
+                "jsonschema",
+                json_schema_of(
+                    "raffaello.Leg",
+                    "One leg of the plan: range, solution x, optimiser status",
+                )
+                .as_bytes(),
+            )?;
+            let va = w.add_schema(
+                "raffaello.Validation",
+                "jsonschema",
+                json_schema_of(
+                    "raffaello.Validation",
+                    "Largest validation errors of one leg",
+                )
+                .as_bytes(),
+            )?;
+            schema_and_encoding[FACILITY] = Some((sc, "json"));
+            schema_and_encoding[LEG] = Some((lg, "json"));
+            schema_and_encoding[VALIDATION] = Some((va, "json"));
+            schema_and_encoding[FOXGLOVE_TF] = Some((ft, "json"));
+        }
+        let mut channels = [None; N_TOPICS];
+        for (k, entry) in schema_and_encoding.into_iter().enumerate() {
+            if let Some((schema, encoding)) = entry {
+                // The offered QoS as rosbag2 records it (`/robot_description` latched).
+                let metadata = if encoding == "cdr" {
+                    BTreeMap::from([(
+                        "offered_qos_profiles".to_string(),
+                        qos_yaml(k == ROBOT_DESCRIPTION),
+                    )])
+                } else {
+                    BTreeMap::new()
+                };
+                channels[k] = Some(w.add_channel(schema, TOPICS[k], encoding, &metadata)?);
+            }
         }
         Ok(Self {
             w,
             channels,
-            seq: [0; 8],
-            counts: [0; 8],
+            seq: [0; N_TOPICS],
+            counts: [0; N_TOPICS],
             names: Robot::BOTH.map(joint_names),
             frames: FrameIds::new(),
+            urdf,
+            sent_hemisphere: None,
         })
     }
 
@@ -240,13 +304,17 @@ impl PlanWriter {
         Ok(())
     }
 
-    /// One message on topic `topic` (index into [`TOPICS`]) at plan time `ns`.
+    /// One message on topic `topic` (index into [`TOPICS`]) at plan time `ns` (nothing for a
+    /// topic left out).
     fn emit(&mut self, topic: usize, ns: u64, data: &[u8]) -> Result<(), PlanError> {
+        let Some(channel_id) = self.channels[topic] else {
+            return Ok(());
+        };
         self.seq[topic] += 1;
         self.counts[topic] += 1;
         self.w.write_to_known_channel(
             &mcap::records::MessageHeader {
-                channel_id: self.channels[topic],
+                channel_id,
                 sequence: self.seq[topic],
                 log_time: ns,
                 publish_time: ns,
@@ -278,6 +346,14 @@ impl PlanWriter {
         };
         let leg_ns = stamp_of(&leg.samples[0]);
         self.emit(LEG, leg_ns, &json_bytes(&record, 1024)?)?;
+        let hemisphere = leg.summary.hemisphere;
+        if self.sent_hemisphere != Some(hemisphere) {
+            // The cell's URDF at the plan's start and wherever the mock-up face changes.
+            let text = &self.urdf[hemisphere_index(hemisphere)];
+            let msg = StringMessage { data: text.clone() }.encode();
+            self.emit(ROBOT_DESCRIPTION, leg_ns, &msg)?;
+            self.sent_hemisphere = Some(hemisphere);
+        }
         for robot in Robot::BOTH {
             let r = robot.index();
             let traj = JointTrajectory {
@@ -300,12 +376,9 @@ impl PlanWriter {
             };
             self.emit(JOINT_TRAJECTORY_TOPICS[r], leg_ns, &traj.encode())?;
         }
-        let scene = &input.scene[match leg.summary.hemisphere {
-            Hemisphere::North => 0,
-            Hemisphere::South => 1,
-        }];
-        let json = self.sample_payloads(scene, leg, start_ns)?;
-        for (s, (tf, sc)) in leg.samples.iter().zip(json) {
+        let scene = &input.scene[hemisphere_index(hemisphere)];
+        let payloads = self.sample_payloads(scene, leg, start_ns)?;
+        for (s, p) in leg.samples.iter().zip(payloads) {
             let ns = stamp_of(s);
             for robot in Robot::BOTH {
                 let r = robot.index();
@@ -321,8 +394,11 @@ impl PlanWriter {
                 };
                 self.emit(JOINT_STATES[r], ns, &msg.encode())?;
             }
-            self.emit(TF, ns, &tf)?;
-            if let Some(sc) = sc {
+            self.emit(TF, ns, &p.tf)?;
+            if let Some(tf) = p.foxglove_tf {
+                self.emit(FOXGLOVE_TF, ns, &tf)?;
+            }
+            if let Some(sc) = p.scene {
                 self.emit(FACILITY, ns, &sc)?;
             }
         }
@@ -337,16 +413,17 @@ impl PlanWriter {
         )
     }
 
-    /// The JSON payloads of each sample: `/tf`, and `/facility` at the leg's first sample and
-    /// where a link's length changes (never for a rigid robot: the link capsules ride on their
-    /// `/tf` frames). They are most of the encoding time, so they are built in parallel; each
-    /// depends on its sample only, so the bytes are the same for any thread count.
+    /// The transform and scene payloads of each sample: `/tf` (CDR), `/foxglove/tf` (JSON),
+    /// and `/facility` at the leg's first sample and where a link's length changes (never for
+    /// a rigid robot: the link capsules ride on their link frames). They are most of the
+    /// encoding time, so they are built in parallel; each depends on its sample only, so the
+    /// bytes are the same for any thread count.
     fn sample_payloads(
         &self,
         scene: &Scene,
         leg: &PlanLeg,
         start_ns: u64,
-    ) -> Result<Vec<JsonPair>, PlanError> {
+    ) -> Result<Vec<SamplePayloads>, PlanError> {
         let mut sent = link_lengths(&leg.samples[0]);
         let with_scene: Vec<bool> = leg
             .samples
@@ -366,18 +443,29 @@ impl PlanWriter {
             })
             .collect();
         let frames = &self.frames;
+        let json = self.channels[FOXGLOVE_TF].is_some();
         leg.samples
             .par_iter()
             .zip(with_scene.par_iter())
             .map(|(s, &with_scene)| {
                 let ns = start_ns + to_ns(s.t);
-                let tf = json_bytes(&frame_transforms(scene, s, ns, frames), 4096)?;
-                let sc = if with_scene {
+                let transforms = frame_transforms(scene, s, ns, frames);
+                let tf = tf_message(&transforms, scene, s, ns, frames).encode();
+                let foxglove_tf = if json {
+                    Some(json_bytes(&transforms, 4096)?)
+                } else {
+                    None
+                };
+                let scene = if json && with_scene {
                     Some(json_bytes(&scene_update(scene, s, ns, frames), 16384)?)
                 } else {
                     None
                 };
-                Ok((tf, sc))
+                Ok(SamplePayloads {
+                    tf,
+                    foxglove_tf,
+                    scene,
+                })
             })
             .collect()
     }
@@ -393,7 +481,9 @@ impl PlanWriter {
                 messages: TOPICS
                     .iter()
                     .zip(self.counts)
-                    .map(|(t, c)| (t.to_string(), c))
+                    .zip(self.channels)
+                    .filter(|(_, channel)| channel.is_some())
+                    .map(|((t, c), _)| (t.to_string(), c))
                     .collect(),
                 chunks: summary.chunk_indexes.len(),
                 bytes: len,
@@ -402,8 +492,20 @@ impl PlanWriter {
     }
 }
 
-/// The `/tf` payload of one sample and its `/facility` payload, if it has one.
-type JsonPair = (Vec<u8>, Option<Vec<u8>>);
+/// The payloads of one sample: `/tf`, `/foxglove/tf` and `/facility` (the last two absent
+/// in a ROS-only plan, `/facility` also where not due).
+struct SamplePayloads {
+    tf: Vec<u8>,
+    foxglove_tf: Option<Vec<u8>>,
+    scene: Option<Vec<u8>>,
+}
+
+fn hemisphere_index(h: Hemisphere) -> usize {
+    match h {
+        Hemisphere::North => 0,
+        Hemisphere::South => 1,
+    }
+}
 
 fn json_bytes<T: Serialize>(v: &T, capacity: usize) -> Result<Vec<u8>, PlanError> {
     let mut buf = Vec::with_capacity(capacity);
@@ -431,6 +533,10 @@ struct FrameIds {
     /// Link frame ids, also the ids of the capsule entities drawn in them.
     link: [[String; 6]; 2],
     tool_id: [String; 2],
+    /// The URDF's moving links, flange and tool link ([`urdf`]).
+    urdf_link: [[String; 6]; 2],
+    flange: [String; 2],
+    tool_link: [String; 2],
 }
 
 impl FrameIds {
@@ -440,11 +546,72 @@ impl FrameIds {
             ee: Robot::BOTH.map(ee_frame),
             link: Robot::BOTH.map(|r| std::array::from_fn(|k| link_frame(r, k + 1))),
             tool_id: Robot::BOTH.map(|r| format!("gp12_{}/tool", r.number())),
+            urdf_link: Robot::BOTH.map(urdf::link_names),
+            flange: Robot::BOTH.map(urdf::flange_link),
+            tool_link: Robot::BOTH.map(urdf::tool_link),
         }
     }
 }
 
-/// `/tf` of one sample: per robot the base, the EE and the six link frames, all in `world`.
+/// `/tf` of one sample (`tf2_msgs/msg/TFMessage`): the transforms of `/foxglove/tf`, then per
+/// robot the URDF's chain as `robot_state_publisher` would publish it (base → link 1 → … →
+/// link 6 → flange → tool link, parent to child), then `world` → `lamp`.
+fn tf_message(
+    transforms: &foxglove::FrameTransforms<'_>,
+    scene: &Scene,
+    s: &PlanSample,
+    ns: u64,
+    frames: &FrameIds,
+) -> TfMessage {
+    let stamp = Stamp::from_nanos(ns);
+    let stamped = |parent: &str, child: &str, t: &Isometry3<f64>| TransformStamped {
+        header: Header {
+            stamp,
+            frame_id: parent.to_string(),
+        },
+        child_frame_id: child.to_string(),
+        translation: t.translation.vector.into(),
+        rotation: [t.rotation.i, t.rotation.j, t.rotation.k, t.rotation.w],
+    };
+    let mut out: Vec<TransformStamped> = transforms
+        .transforms
+        .iter()
+        .map(|t| TransformStamped {
+            header: Header {
+                stamp,
+                frame_id: t.parent_frame_id.to_string(),
+            },
+            child_frame_id: t.child_frame_id.to_string(),
+            translation: [t.translation.x, t.translation.y, t.translation.z],
+            rotation: [t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w],
+        })
+        .collect();
+    for r in 0..2 {
+        let mut t_g = scene.t_g_b[r];
+        let mut parent = &frames.base[r];
+        for k in 0..6 {
+            let t = urdf::joint_transform(k, s.q[r][k]);
+            out.push(stamped(parent, &frames.urdf_link[r][k], &t));
+            t_g *= t;
+            parent = &frames.urdf_link[r][k];
+        }
+        let flange = urdf::flange_transform();
+        out.push(stamped(parent, &frames.flange[r], &flange));
+        t_g *= flange;
+        // The tool T_J6/EE as the sample has it (the EE pose relative to the flange).
+        let tool = t_g.inverse() * s.t_g_ee[r];
+        out.push(stamped(&frames.flange[r], &frames.tool_link[r], &tool));
+    }
+    out.push(stamped(
+        WORLD_FRAME,
+        urdf::LAMP_LINK,
+        &Isometry3::identity(),
+    ));
+    TfMessage { transforms: out }
+}
+
+/// `/foxglove/tf` of one sample: per robot the base, the EE and the six link frames, all in
+/// `world`.
 fn frame_transforms<'a>(
     scene: &Scene,
     s: &PlanSample,
@@ -551,11 +718,14 @@ fn scene_update(
                 d,
                 ROBOT_COLORS[r],
             ));
-            link.spheres.push(foxglove::Sized {
-                pose: foxglove::Pose::from(&Isometry3::identity()),
-                size: foxglove::Vec3 { x: d, y: d, z: d },
-                color: ROBOT_COLORS[r].into(),
-            });
+            // The capsule's balls at both ends (J_k and J_{k+1}).
+            for z in [0.0, len] {
+                link.spheres.push(foxglove::Sized {
+                    pose: foxglove::Pose::from(&Isometry3::translation(0.0, 0.0, z)),
+                    size: foxglove::Vec3 { x: d, y: d, z: d },
+                    color: ROBOT_COLORS[r].into(),
+                });
+            }
             entities.push(link);
         }
         let mut tool = foxglove::SceneEntity::new(ns, &frames.ee[r], &frames.tool_id[r], true);

@@ -1,11 +1,11 @@
-//! Foxglove's `foxglove.FrameTransforms` and `foxglove.SceneUpdate`, JSON encoded, with JSON
-//! Schemas (written here from the field lists of the Foxglove message reference) that cover
-//! the fields the plan uses.
+//! Foxglove's `foxglove.FrameTransforms` and `foxglove.SceneUpdate`, JSON encoded, with the
+//! official JSON Schemas of `@foxglove/schemas` (vendored in `foxglove_schemas/`, MIT).
 
 use std::borrow::Cow;
 
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
+#[cfg(test)]
 use serde_json::{json, Value};
 
 /// Schema name of the transforms.
@@ -13,83 +13,14 @@ pub(super) const FRAME_TRANSFORMS: &str = "foxglove.FrameTransforms";
 /// Schema name of the scene updates.
 pub(super) const SCENE_UPDATE: &str = "foxglove.SceneUpdate";
 
-fn time_schema() -> Value {
-    json!({"type":"object","title":"time","properties":{
-        "sec":{"type":"integer","minimum":0},"nsec":{"type":"integer","minimum":0,"maximum":999999999}}})
-}
-fn vec3_schema() -> Value {
-    json!({"type":"object","title":"foxglove.Vector3","properties":{
-        "x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}})
-}
-fn quat_schema() -> Value {
-    json!({"type":"object","title":"foxglove.Quaternion","properties":{
-        "x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}})
-}
-fn pose_schema() -> Value {
-    json!({"type":"object","title":"foxglove.Pose","properties":{
-        "position":vec3_schema(),"orientation":quat_schema()}})
-}
-fn color_schema() -> Value {
-    json!({"type":"object","title":"foxglove.Color","properties":{
-        "r":{"type":"number"},"g":{"type":"number"},"b":{"type":"number"},"a":{"type":"number"}}})
-}
+/// JSON Schema of `foxglove.FrameTransforms`: the official text of `@foxglove/schemas` 2.1.0,
+/// vendored unmodified (MIT; `foxglove_schemas/README.md` says where from).
+pub(super) const FRAME_TRANSFORMS_SCHEMA: &str =
+    include_str!("foxglove_schemas/FrameTransforms.json");
 
-/// JSON Schema of `foxglove.FrameTransforms`.
-pub(super) fn frame_transforms_schema() -> String {
-    let transform = json!({"type":"object","title":"foxglove.FrameTransform","properties":{
-        "timestamp":time_schema(),
-        "parent_frame_id":{"type":"string"},
-        "child_frame_id":{"type":"string"},
-        "translation":vec3_schema(),
-        "rotation":quat_schema()}});
-    json!({"$schema":"https://json-schema.org/draft/2020-12/schema","title":FRAME_TRANSFORMS,
-        "description":"A set of rigid transforms between named frames",
-        "type":"object","properties":{"transforms":{"type":"array","items":transform}}})
-    .to_string()
-}
-
-/// JSON Schema of `foxglove.SceneUpdate` (cubes, spheres, cylinders, lines, texts).
-pub(super) fn scene_update_schema() -> String {
-    let sized = |title: &str| {
-        json!({"type":"object","title":title,"properties":{
-            "pose":pose_schema(),"size":vec3_schema(),"color":color_schema()}})
-    };
-    let cylinder = json!({"type":"object","title":"foxglove.CylinderPrimitive","properties":{
-        "pose":pose_schema(),"size":vec3_schema(),"bottom_scale":{"type":"number"},
-        "top_scale":{"type":"number"},"color":color_schema()}});
-    let line = json!({"type":"object","title":"foxglove.LinePrimitive","properties":{
-        "type":{"type":"integer","description":"0 LINE_STRIP, 1 LINE_LOOP, 2 LINE_LIST"},
-        "pose":pose_schema(),"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},
-        "points":{"type":"array","items":vec3_schema()},"color":color_schema(),
-        "colors":{"type":"array","items":color_schema()},
-        "indices":{"type":"array","items":{"type":"integer"}}}});
-    let text = json!({"type":"object","title":"foxglove.TextPrimitive","properties":{
-        "pose":pose_schema(),"billboard":{"type":"boolean"},"font_size":{"type":"number"},
-        "scale_invariant":{"type":"boolean"},"color":color_schema(),"text":{"type":"string"}}});
-    let kv = json!({"type":"object","title":"foxglove.KeyValuePair","properties":{
-        "key":{"type":"string"},"value":{"type":"string"}}});
-    let entity = json!({"type":"object","title":"foxglove.SceneEntity","properties":{
-        "timestamp":time_schema(),"frame_id":{"type":"string"},"id":{"type":"string"},
-        "lifetime":time_schema(),"frame_locked":{"type":"boolean"},
-        "metadata":{"type":"array","items":kv},
-        "arrows":{"type":"array","items":{"type":"object"}},
-        "cubes":{"type":"array","items":sized("foxglove.CubePrimitive")},
-        "spheres":{"type":"array","items":sized("foxglove.SpherePrimitive")},
-        "cylinders":{"type":"array","items":cylinder},
-        "lines":{"type":"array","items":line},
-        "triangles":{"type":"array","items":{"type":"object"}},
-        "texts":{"type":"array","items":text},
-        "models":{"type":"array","items":{"type":"object"}}}});
-    let deletion = json!({"type":"object","title":"foxglove.SceneEntityDeletion","properties":{
-        "timestamp":time_schema(),"type":{"type":"integer","description":"0 MATCHING_ID, 1 ALL"},
-        "id":{"type":"string"}}});
-    json!({"$schema":"https://json-schema.org/draft/2020-12/schema","title":SCENE_UPDATE,
-        "description":"Scene entities to add or replace, and deletions",
-        "type":"object","properties":{
-            "deletions":{"type":"array","items":deletion},
-            "entities":{"type":"array","items":entity}}})
-    .to_string()
-}
+/// JSON Schema of `foxglove.SceneUpdate`: the official text of `@foxglove/schemas` 2.1.0,
+/// vendored unmodified.
+pub(super) const SCENE_UPDATE_SCHEMA: &str = include_str!("foxglove_schemas/SceneUpdate.json");
 
 // The messages themselves are typed structs mirroring the schemas above field for field, so
 // serde writes them straight into the payload buffer (no `Value` tree per message).
@@ -361,9 +292,9 @@ mod tests {
 
     #[test]
     fn schemas_are_valid_json_with_the_foxglove_title() {
-        let a: Value = serde_json::from_str(&frame_transforms_schema()).unwrap();
+        let a: Value = serde_json::from_str(FRAME_TRANSFORMS_SCHEMA).unwrap();
         assert_eq!(a["title"], FRAME_TRANSFORMS);
-        let b: Value = serde_json::from_str(&scene_update_schema()).unwrap();
+        let b: Value = serde_json::from_str(SCENE_UPDATE_SCHEMA).unwrap();
         assert_eq!(b["title"], SCENE_UPDATE);
     }
 
@@ -427,7 +358,7 @@ mod tests {
         let back: SceneEntity = serde_json::from_value(v).unwrap();
         assert_eq!(back, e);
         // Every property the schema names for an entity is written, and nothing else.
-        let schema: Value = serde_json::from_str(&scene_update_schema()).unwrap();
+        let schema: Value = serde_json::from_str(SCENE_UPDATE_SCHEMA).unwrap();
         let props = schema["properties"]["entities"]["items"]["properties"]
             .as_object()
             .unwrap();

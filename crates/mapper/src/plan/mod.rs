@@ -8,10 +8,20 @@
 //! | --- | --- | --- |
 //! | `/gp12_1/joint_states`, `/gp12_2/joint_states` | `sensor_msgs/msg/JointState` (cdr) | one per plan sample |
 //! | `/gp12_1/joint_trajectory`, `/gp12_2/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` (cdr) | one per leg, at the leg's start |
-//! | `/tf` | `foxglove.FrameTransforms` (json) | one per sample, 16 transforms from `world`: per robot `gp12_N/base`, `gp12_N/ee` and the link frames `gp12_N/link_1` … `gp12_N/link_6` ([`link_frame`]: origin at J_k, z towards J_{k+1}) |
-//! | `/facility` | `foxglove.SceneUpdate` (json) | the whole scene in one message, at each leg's first sample (and again at a sample where a link's length changed by more than 1 µm since the last one sent, which FK points never do): entity `facility` (room, lamp, beam, base columns; in `world`), per robot the entities `gp12_N/link_1` … `gp12_N/link_6` (the link's capsule, a cylinder J_k → J_{k+1} and a sphere at J_k, frame-locked to the link frame of the same name) and `gp12_N/tool` (camera; mock-up and support; frame-locked to the EE frame); lifetime 0, so each stays until the next leg's scene replaces it by id |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` (cdr) | one per sample, 33 transforms: those of `/foxglove/tf`, then per robot the URDF's chain as `robot_state_publisher` would publish it (`gp12_N/base` → `gp12_N/link_1_s` → … → `gp12_N/link_6_t` → `gp12_N/flange` → `gp12_1/camera` or `gp12_2/mockup`, parent to child), then `world` → `lamp` ([`crate::urdf`]) |
+//! | `/robot_description` | `std_msgs/msg/String` (cdr) | the cell's URDF ([`crate::urdf::cell_urdf`]) at the first leg's start and again at the start of each leg whose hemisphere (mock-up face) differs from the previous leg's; offered transient local |
+//! | `/foxglove/tf` | `foxglove.FrameTransforms` (json) | one per sample, 16 transforms from `world`: per robot `gp12_N/base`, `gp12_N/ee` and the link frames `gp12_N/link_1` … `gp12_N/link_6` ([`link_frame`]: origin at J_k, z towards J_{k+1}) |
+//! | `/facility` | `foxglove.SceneUpdate` (json) | the whole scene in one message, at each leg's first sample (and again at a sample where a link's length changed by more than 1 µm since the last one sent, which FK points never do): entity `facility` (room, beam, and the collision model's fixed capsules — lamp body, lamp stand under the aperture, base columns B → J1 — each a cylinder with a ball at each end; in `world`), per robot the entities `gp12_N/link_1` … `gp12_N/link_6` (the link's capsule J_k → J_{k+1}: cylinder and both end balls, frame-locked to the link frame of the same name) and `gp12_N/tool` (camera, or mock-up and support, and the payload ball of the collision model; frame-locked to the EE frame); lifetime 0, so each stays until the next leg's scene replaces it by id |
 //! | `/raffaello/leg` | `raffaello.Leg` (json) | one per leg, at its start: [`LegRecord`] |
 //! | `/raffaello/validation` | `raffaello.Validation` (json) | one per leg, at its end: [`ValidationRecord`] |
+//!
+//! The MCAP profile is `ros2`. The CDR topics carry `ros2msg` schema texts (the definition
+//! and each dependency after a `MSG: pkg/Name` line, as rosbag2 writes them) whose field lists
+//! are those of ROS 2 Humble and Jazzy (their RIHS01 type hashes equal the distributions').
+//! The Foxglove schema texts are the official JSON Schemas of `@foxglove/schemas` 2.1.0,
+//! vendored unmodified (MIT) in `foxglove_schemas/`. With [`EncodeOptions::ros_only`] the file
+//! holds the [`ROS_TOPICS`] alone (what rosbag2 readers such as rosbags accept: they refuse
+//! `jsonschema` channels); [`rosbag_metadata_yaml`] writes its rosbag2 `metadata.yaml`.
 //!
 //! Metadata records: `run`, whose key `record` holds the [`RunRecord`] as JSON (tool, inputs
 //! and their SHA-256, mission, settings, leg gap, pieces left out), and `facility` (`toml`:
@@ -41,17 +51,20 @@ mod encode;
 mod foxglove;
 mod record;
 mod ros2;
+mod rosbag;
 mod scene;
 
 pub use crate::constraints::to_ns;
 pub use cdr::{CdrError, CdrReader, CdrWriter};
 pub use decode::{read, read_file, Plan, ReadLeg, ReadSample};
-pub use encode::{encode, EncodeSummary};
+pub use encode::{encode, encode_with, EncodeOptions, EncodeSummary};
 pub use record::{LampRecord, MissionRecord, RunRecord, SkippedPiece, RUN_RECORD_FORMAT};
 pub use ros2::{
-    joint_state_schema, joint_trajectory_schema, Header, JointState, JointTrajectory,
-    JointTrajectoryPoint, Stamp, JOINT_STATE, JOINT_TRAJECTORY,
+    joint_state_schema, joint_trajectory_schema, string_schema, tf_message_schema, Header,
+    JointState, JointTrajectory, JointTrajectoryPoint, Stamp, StringMessage, TfMessage,
+    TransformStamped, JOINT_STATE, JOINT_TRAJECTORY, STRING, TF_MESSAGE,
 };
+pub use rosbag::{rosbag_metadata_yaml, ROSBAG_FILE};
 pub use scene::{Scene, Shape, ShapeKind};
 
 use std::path::PathBuf;
@@ -68,7 +81,7 @@ use crate::placement::X;
 use crate::validation::ValidationReport;
 
 /// Topic names, in the order their channels are registered.
-pub const TOPICS: [&str; 8] = [
+pub const TOPICS: [&str; 10] = [
     "/gp12_1/joint_states",
     "/gp12_2/joint_states",
     "/gp12_1/joint_trajectory",
@@ -77,6 +90,18 @@ pub const TOPICS: [&str; 8] = [
     "/facility",
     "/raffaello/leg",
     "/raffaello/validation",
+    "/foxglove/tf",
+    "/robot_description",
+];
+
+/// The topics of a ROS-only plan ([`EncodeOptions::ros_only`]): those with CDR messages.
+pub const ROS_TOPICS: [&str; 6] = [
+    "/gp12_1/joint_states",
+    "/gp12_2/joint_states",
+    "/gp12_1/joint_trajectory",
+    "/gp12_2/joint_trajectory",
+    "/tf",
+    "/robot_description",
 ];
 
 /// Frame id of the room (ground frame {G}).

@@ -1,5 +1,6 @@
-//! The ROS 2 messages of the plan: `sensor_msgs/msg/JointState` and
-//! `trajectory_msgs/msg/JointTrajectory`, their `ros2msg` schema texts (the message definition
+//! The ROS 2 messages of the plan: `sensor_msgs/msg/JointState`,
+//! `trajectory_msgs/msg/JointTrajectory`, `tf2_msgs/msg/TFMessage` and `std_msgs/msg/String`,
+//! their `ros2msg` schema texts (the message definition
 //! followed by every dependency, each after a `====` separator line and a `MSG: pkg/Name` line,
 //! the form rosbag2 writes) and their CDR encoding.
 
@@ -9,6 +10,10 @@ use super::cdr::{CdrError, CdrReader, CdrWriter};
 pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
 /// Schema name of the joint trajectories.
 pub const JOINT_TRAJECTORY: &str = "trajectory_msgs/msg/JointTrajectory";
+/// Schema name of the transforms on `/tf`.
+pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
+/// Schema name of `/robot_description`.
+pub const STRING: &str = "std_msgs/msg/String";
 
 const SEP: &str =
     "================================================================================\n";
@@ -62,6 +67,42 @@ float64[] effort\n\
 builtin_interfaces/Duration time_from_start\n\
 {SEP}MSG: builtin_interfaces/Duration\n{DURATION}"
     )
+}
+
+/// `ros2msg` schema text of `tf2_msgs/msg/TFMessage` with its dependencies (field names,
+/// types and default values as in ROS 2 Humble and Jazzy: `tf2_msgs`, `geometry_msgs`,
+/// `std_msgs`, `builtin_interfaces`).
+pub fn tf_message_schema() -> String {
+    format!(
+        "# Transforms between named frames, each with its own stamp.\n\
+geometry_msgs/TransformStamped[] transforms\n\
+{SEP}MSG: geometry_msgs/TransformStamped\n\
+# The pose of child_frame_id in header.frame_id at header.stamp.\n\
+std_msgs/Header header\n\
+string child_frame_id\n\
+Transform transform\n\
+{SEP}MSG: std_msgs/Header\n{HEADER}{SEP}MSG: builtin_interfaces/Time\n{TIME}\
+{SEP}MSG: geometry_msgs/Transform\n\
+# A translation followed by a rotation.\n\
+Vector3 translation\n\
+Quaternion rotation\n\
+{SEP}MSG: geometry_msgs/Vector3\n\
+# A free vector.\n\
+float64 x\n\
+float64 y\n\
+float64 z\n\
+{SEP}MSG: geometry_msgs/Quaternion\n\
+# A rotation as a unit quaternion (x, y, z, w), identity by default.\n\
+float64 x 0\n\
+float64 y 0\n\
+float64 z 0\n\
+float64 w 1\n"
+    )
+}
+
+/// `ros2msg` schema text of `std_msgs/msg/String` (no dependencies).
+pub fn string_schema() -> String {
+    "# A character string.\nstring data\n".to_string()
 }
 
 /// `builtin_interfaces/Time` (or `Duration`) from integer nanoseconds.
@@ -221,6 +262,86 @@ impl JointTrajectory {
             joint_names,
             points,
         })
+    }
+}
+
+/// `geometry_msgs/msg/TransformStamped`: the pose of `child_frame_id` in
+/// `header.frame_id`.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TransformStamped {
+    /// Stamp and parent frame.
+    pub header: Header,
+    /// Child frame.
+    pub child_frame_id: String,
+    /// Translation, m.
+    pub translation: [f64; 3],
+    /// Rotation quaternion `[x, y, z, w]`.
+    pub rotation: [f64; 4],
+}
+
+/// `tf2_msgs/msg/TFMessage`.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct TfMessage {
+    /// The transforms.
+    pub transforms: Vec<TransformStamped>,
+}
+
+impl TfMessage {
+    /// CDR encoding.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::with_capacity(64 + self.transforms.len() * 128);
+        w.seq_len(self.transforms.len());
+        for t in &self.transforms {
+            t.header.write(&mut w);
+            w.string(&t.child_frame_id);
+            for v in t.translation.iter().chain(&t.rotation) {
+                w.f64(*v);
+            }
+        }
+        w.into_bytes()
+    }
+    /// Decode from CDR.
+    pub fn decode(buf: &[u8]) -> Result<Self, CdrError> {
+        let mut r = CdrReader::new(buf)?;
+        // A transform takes at least 8 (stamp) + 4 + 4 (two strings) + 56 (7 f64) bytes.
+        let n = r.seq_len(72)?;
+        let mut transforms = Vec::with_capacity(n);
+        for _ in 0..n {
+            let header = Header::read(&mut r)?;
+            let child_frame_id = r.string()?;
+            let mut v = [0.0; 7];
+            for x in &mut v {
+                *x = r.f64()?;
+            }
+            transforms.push(TransformStamped {
+                header,
+                child_frame_id,
+                translation: [v[0], v[1], v[2]],
+                rotation: [v[3], v[4], v[5], v[6]],
+            });
+        }
+        Ok(Self { transforms })
+    }
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct StringMessage {
+    /// The text.
+    pub data: String,
+}
+
+impl StringMessage {
+    /// CDR encoding.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = CdrWriter::with_capacity(8 + self.data.len());
+        w.string(&self.data);
+        w.into_bytes()
+    }
+    /// Decode from CDR.
+    pub fn decode(buf: &[u8]) -> Result<Self, CdrError> {
+        let mut r = CdrReader::new(buf)?;
+        Ok(Self { data: r.string()? })
     }
 }
 

@@ -50,7 +50,8 @@ pub struct Shape {
 }
 
 /// What `/facility` draws: fixed shapes in {G}, shapes riding on each EE frame, and the link
-/// capsule radii (the capsules ride on the link frames `/tf` moves with the joint points).
+/// capsule radii (the capsules ride on the link frames `/foxglove/tf` and `/tf` move with the
+/// joint points).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Room, lamp, beam, robot base columns: in `world`.
@@ -64,6 +65,8 @@ pub struct Scene {
 }
 
 const GREY: [f32; 4] = [0.6, 0.6, 0.65, 0.15];
+/// Colour of the payload balls (translucent, so the camera and mock-up show through).
+const PAYLOAD_BALL: [f32; 4] = [0.9, 0.9, 0.9, 0.2];
 /// Colours of the two robots (GP12₁ orange, GP12₂ blue), RGBA.
 pub(super) const ROBOT_COLORS: [[f32; 4]; 2] = [[0.95, 0.55, 0.1, 1.0], [0.2, 0.5, 0.9, 1.0]];
 
@@ -115,24 +118,22 @@ impl Scene {
                 color: GREY,
             },
         ];
-        // Lamp body along the beam, stand down to the floor, beam line to max distance.
+        // The lamp as the collision model checks it (`Constraints::lamp_capsules`): the body
+        // capsule along the beam axis, the stand capsule from the floor up to the aperture
+        // centre; then the beam line to the largest target distance.
         let lamp = &f.lamp;
         let (a, b) = lamp.body_segment();
-        fixed.push(cylinder_shape(
-            &a,
-            &b,
-            2.0 * lamp.body_radius_m,
-            [1.0, 0.9, 0.3, 1.0],
-        ));
-        let foot = Point3::new(b.x, b.y, r.floor_z);
-        fixed.push(cylinder_shape(
-            &b,
-            &foot,
-            2.0 * lamp.stand_radius_m,
-            [0.4, 0.4, 0.4, 1.0],
-        ));
-        let end = lamp.position() + lamp.beam().into_inner() * f.target_range.max_distance_m;
+        capsule_into(&mut fixed, &a, &b, lamp.body_radius_m, [1.0, 0.9, 0.3, 1.0]);
         let p = lamp.position();
+        let foot = Point3::new(p.x, p.y, r.floor_z);
+        capsule_into(
+            &mut fixed,
+            &foot,
+            &p,
+            lamp.stand_radius_m,
+            [0.4, 0.4, 0.4, 1.0],
+        );
+        let end = p + lamp.beam().into_inner() * f.target_range.max_distance_m;
         fixed.push(Shape {
             kind: ShapeKind::Line {
                 points: vec![[p.x, p.y, p.z], [end.x, end.y, end.z]],
@@ -194,19 +195,35 @@ impl Scene {
                 color: [0.3, 0.3, 0.3, 1.0],
             },
         ];
+        // The base columns as the collision model checks them: a capsule from the base origin
+        // to J1 (the first joint point, `l_J1` above the base in B).
         for (i, mount) in f.robots.iter().enumerate() {
             let base = t_g_b[i];
-            let col = base * Point3::new(0.0, 0.0, 0.225);
-            fixed.push(cylinder_shape(
+            let j1 = base * Point3::from(Vector3::from(gp12_kin::LINKS[0]));
+            capsule_into(
+                &mut fixed,
                 &Point3::from(base.translation.vector),
-                &col,
-                2.0 * mount.base_radius_m,
+                &j1,
+                mount.base_radius_m,
                 ROBOT_COLORS[i],
-            ));
+            );
+        }
+        // The payload balls of the collision model (GP12_1: the camera, GP12_2: the mock-up),
+        // centred on the EE frame, drawn translucent around the payload.
+        let mut on_ee = [camera, mockup];
+        if let Ok(radii) = crate::constraints::capsule_radii(f) {
+            for (shapes, r) in on_ee.iter_mut().zip(radii) {
+                let d = 2.0 * r[7];
+                shapes.push(Shape {
+                    kind: ShapeKind::Sphere { size: [d, d, d] },
+                    pose: Isometry3::identity(),
+                    color: PAYLOAD_BALL,
+                });
+            }
         }
         Self {
             fixed,
-            on_ee: [camera, mockup],
+            on_ee,
             link_radii: [f.robots[0].link_radii_m, f.robots[1].link_radii_m],
             t_g_b,
         }
@@ -232,6 +249,31 @@ fn room_edges(x0: f64, x1: f64, y0: f64, y1: f64, z0: f64, z1: f64) -> Vec<[f64;
         }
     }
     pts
+}
+
+/// A capsule of radius `radius` on the segment `a`–`b`: a cylinder between the ends and a ball
+/// at each end (two shapes fewer for a ball, `a == b`).
+fn capsule_into(
+    shapes: &mut Vec<Shape>,
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    radius: f64,
+    color: [f32; 4],
+) {
+    let d = 2.0 * radius;
+    if a != b {
+        shapes.push(cylinder_shape(a, b, d, color));
+    }
+    for c in [a, b] {
+        shapes.push(Shape {
+            kind: ShapeKind::Sphere { size: [d, d, d] },
+            pose: Isometry3::translation(c.x, c.y, c.z),
+            color,
+        });
+        if a == b {
+            break;
+        }
+    }
 }
 
 fn cylinder_shape(a: &Point3<f64>, b: &Point3<f64>, diameter: f64, color: [f32; 4]) -> Shape {
