@@ -197,7 +197,7 @@ fn the_scene_draws_the_support_from_the_body_to_the_flange() {
             let tool = f.robot(Robot::Target, h).t_j6_ee;
             // The flange centre in {T}: where the support starts.
             let flange_t = tool.inverse() * Point3::origin();
-            let mut found = 0;
+            let (mut found, mut spheres) = (0, 0);
             for s in &scene.on_ee[Robot::Target] {
                 match s.kind {
                     ShapeKind::Cylinder { length, .. } => {
@@ -221,14 +221,19 @@ fn the_scene_draws_the_support_from_the_body_to_the_flange() {
                     }
                     ShapeKind::Sphere { size } => {
                         assert_eq!(s.pose, Isometry3::identity());
-                        for i in 0..3 {
-                            assert!((size[i] - 2.0 * a[i]).abs() < 1e-15);
-                        }
+                        // The ellipsoid, or the collision model's payload ball around it
+                        // (radius = the largest semi-axis).
+                        let ellipsoid = (0..3).all(|i| (size[i] - 2.0 * a[i]).abs() < 1e-15);
+                        let ball = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                        let payload = size.iter().all(|x| (x - 2.0 * ball).abs() < 1e-15);
+                        assert!(ellipsoid || payload, "{size:?}");
+                        spheres += 1;
                     }
                     _ => {}
                 }
             }
             assert_eq!(found, 1);
+            assert_eq!(spheres, 2);
         }
     }
 }
