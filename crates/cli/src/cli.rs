@@ -661,6 +661,7 @@ mod tests {
             [
                 "map",
                 "facility",
+                "urdf",
                 "report",
                 "export-mission",
                 "completions",
