@@ -16,6 +16,7 @@
 //! | ramps from rest into each leg and back to rest | [`session`] | — |
 //! | the plan file (MCAP: ROS 2 messages, goals per controller, Foxglove scene) | [`plan`] | — |
 //! | every sample and the motion between samples re-checked | [`verify`] | — |
+//! | the cell as a URDF (RViz, MoveIt, `robot_state_publisher`) | [`urdf`] | — |
 //!
 //! [`run::map`] runs the whole pipeline; the room, robots and lamp are a [`facility::Facility`].
 //!
@@ -66,5 +67,6 @@ pub mod scale;
 pub mod session;
 #[doc(hidden)]
 pub mod testing;
+pub mod urdf;
 pub mod validation;
 pub mod verify;
