@@ -119,10 +119,12 @@ fn ros_only_plan_holds_only_cdr_channels_with_the_full_plans_messages() {
         m
     };
     let (a, b) = (of(&full), of(&ros));
+    // (A topic of another goal shape, e.g. the combined goals' in a per-robot plan, has a
+    // channel and no messages in both.)
     for t in ROS_TOPICS {
-        assert_eq!(a[t], b[t], "{t}");
+        assert_eq!(a.get(t), b.get(t), "{t}");
     }
-    assert_eq!(b.len(), ROS_TOPICS.len());
+    assert!(b.len() >= 6 && b.keys().all(|t| ROS_TOPICS.contains(&t.as_str())));
     // The plan reader refuses it: it is an export, not a plan `verify` checks.
     assert!(plan::read(&ros).is_err());
 }
@@ -194,7 +196,8 @@ fn rosbag_metadata_describes_the_ros_only_file() {
     for (i, n) in names.iter().enumerate() {
         assert_eq!(types[i], ch[n].1, "{n}");
         assert_eq!(formats[i], "cdr");
-        assert_eq!(per_topic[i], count[n].to_string(), "{n}");
+        let messages = count.get(n).copied().unwrap_or(0);
+        assert_eq!(per_topic[i], messages.to_string(), "{n}");
     }
     // QoS: /robot_description latched (transient local = 1), the others volatile (2).
     for (i, n) in names.iter().enumerate() {

@@ -14,10 +14,10 @@ use super::scene::ROBOT_COLORS;
 use super::transfers;
 use super::{
     base_frame, ee_frame, foxglove, joint_names, joint_state_schema, joint_trajectory_schema,
-    link_frame, sha256_hex, string_schema, tf_message_schema, to_ns, Header, JointState,
-    LegRecord, PlanError, PlanInput, PlanLeg, PlanSample, Scene, Shape, ShapeKind, Stamp,
-    StringMessage, TfMessage, TransformStamped, ValidationRecord, JOINT_STATE, JOINT_TRAJECTORY,
-    STRING, TF_MESSAGE, TOPICS, WORLD_FRAME,
+    link_frame, sha256_hex, string_schema, tf_message_schema, to_ns, Header, JointState, LegRecord,
+    PlanError, PlanInput, PlanLeg, PlanSample, Scene, Shape, ShapeKind, Stamp, StringMessage,
+    TfMessage, TransformStamped, ValidationRecord, JOINT_STATE, JOINT_TRAJECTORY, STRING,
+    TF_MESSAGE, TOPICS, WORLD_FRAME,
 };
 use crate::constraints::TimedState;
 use crate::facility::{Facility, Robot};
