@@ -8,6 +8,7 @@ mod constraints_geometry;
 mod constraints_motion_bounds;
 mod core_mapping;
 mod cost_aggregation;
+mod default_plan;
 mod envelope_hosting;
 mod facility_lamp_region;
 mod facility_layout;

@@ -7,30 +7,11 @@
 //! transfer (a point beyond a joint limit, a moved first point, a missing goal) is reported by
 //! `verify`.
 
-use std::sync::OnceLock;
-
 use raffaello_mapper::facility::Facility;
-use raffaello_mapper::plan::{
-    self, Controller, GoalSettings, GoalShape, JointTrajectory, Plan, ReadGoal,
-};
-use raffaello_mapper::run::{self, MapRun, MapSettings};
+use raffaello_mapper::plan::{self, Controller, GoalShape, JointTrajectory, Plan, ReadGoal};
 use raffaello_mapper::verify;
 
-fn default_run() -> &'static MapRun {
-    static RUN: OnceLock<MapRun> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let f = Facility::raffaello();
-        let m = raffaello_mapper::mission::itokawa::mission();
-        run::map(m, &f, &MapSettings::for_facility(&f), None).unwrap()
-    })
-}
-
-fn plan_for(controller: Controller, shape: GoalShape) -> Plan {
-    let mut input = default_run().plan.clone();
-    input.record.goals = GoalSettings { controller, shape };
-    let (bytes, _) = plan::encode(&input).unwrap();
-    plan::read(&bytes).unwrap()
-}
+use crate::default_plan::plan_for;
 
 /// A goal point at plan time: (ns, positions, velocities).
 type Point = (u64, Vec<f64>, Vec<f64>);

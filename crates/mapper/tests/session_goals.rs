@@ -8,30 +8,13 @@
 //! `verify` refuses goals a controller would refuse; a bad acceleration key in a facility file
 //! is an error naming it.
 
-use std::sync::OnceLock;
-
 use raffaello_mapper::constraints::TimedState;
 use raffaello_mapper::facility::{Facility, FacilityErrorKind};
 use raffaello_mapper::plan::goals::{self, RESAMPLE_TOLERANCE_RAD};
-use raffaello_mapper::plan::{self, Controller, GoalSettings, GoalShape, JointTrajectory, Plan};
-use raffaello_mapper::run::{self, MapRun, MapSettings};
+use raffaello_mapper::plan::{self, Controller, GoalShape, JointTrajectory, Plan};
 use raffaello_mapper::verify;
 
-fn default_run() -> &'static MapRun {
-    static RUN: OnceLock<MapRun> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let f = Facility::raffaello();
-        let m = raffaello_mapper::mission::itokawa::mission();
-        run::map(m, &f, &MapSettings::for_facility(&f), None).unwrap()
-    })
-}
-
-fn plan_for(controller: Controller, shape: GoalShape) -> Plan {
-    let mut input = default_run().plan.clone();
-    input.record.goals = GoalSettings { controller, shape };
-    let (bytes, _) = plan::encode(&input).unwrap();
-    plan::read(&bytes).unwrap()
-}
+use crate::default_plan::{default_run, plan_for};
 
 /// MotoROS2's duration in whole milliseconds (sec·1000 + nanosec/1e6, truncated).
 fn millis(p: &plan::JointTrajectoryPoint) -> i64 {
