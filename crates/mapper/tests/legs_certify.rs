@@ -118,3 +118,42 @@ fn accepted_pieces_of_a_sparse_mission_hold_between_samples() {
     );
     eprintln!("{accepted} pieces accepted ({rescued} after back-off), {states} states re-checked");
 }
+
+/// A piece the envelope cuts where a constraint binds starts or ends on it, and a ramp that
+/// joins it there crosses that constraint (the ramp extrapolates the end state along its
+/// rate). Certification checks the ramps too and backs off their rows on the end sample, so
+/// the ramps join the first and the last sample. The circular orbit r = 2000 m, i = 0°,
+/// phase 120° at 1/2000 is cut into many such pieces: without the slack its ramps cost 16 of
+/// its 79 hostable samples.
+#[test]
+fn pieces_leave_their_ramps_the_slack_they_need() {
+    use raffaello_mapper::mission::generate::families;
+    use raffaello_mapper::run::{self, MapSettings};
+    use raffaello_mapper::{plan, verify};
+    let spec = families()
+        .into_iter()
+        .find(|s| s.name() == "orbit r=2000 m i=0° phase 120° step 300 s")
+        .expect("the family has the orbit");
+    let mut settings = MapSettings::default();
+    settings.preprocess.length_scale = 1.0 / 2000.0;
+    let facility = Facility::raffaello();
+    let run = run::map(&spec.mission(), &facility, &settings, None).expect("maps");
+    let c = run.coverage();
+    assert!(run.pieces.iter().filter(|p| p.in_plan()).count() >= 10);
+    assert_eq!(c.ramp_dropped, 0, "{c:?}");
+    assert_eq!(c.mapped, c.hostable, "{c:?}");
+    // The back-off was needed: some accepted piece was re-solved with rows backed off.
+    assert!(run
+        .pieces
+        .iter()
+        .filter(|p| p.in_plan())
+        .any(|p| p.outcome.motion.is_some_and(|m| m.backed_off_rows > 0)));
+    // The plan, ramps included, passes the verifier between samples.
+    let (bytes, _) = plan::encode(&run.plan).unwrap();
+    let report = verify::verify_plan(&plan::read(&bytes).unwrap(), &run.facility, 250.0).unwrap();
+    assert!(
+        report.violations.is_empty(),
+        "{:?}",
+        report.violations.first()
+    );
+}

@@ -3,9 +3,9 @@
 //! angle asked for, the radius, periapsis and hover point each motion promises), and mapped
 //! in the embedded facility at δ_L = 1/2000 and 1/669, on every mission every plan verifies
 //! between its samples and the plan maps ≥ 95 % of the samples the hosting envelope calls
-//! hostable, counting as mapped the samples the ramps into and out of the pieces cost (where a
-//! piece starts or ends on a binding constraint, its ramp joins a sample further in; the
-//! table prints them); the same for a subset with the lamp `lamp::search` chooses, and for the two
+//! hostable (the samples the ramps into and out of the pieces still cost, where a piece's end
+//! cannot be given the slack its ramp needs, count as not mapped; the table prints them); the
+//! same for a subset with the lamp `lamp::search` chooses, and for the two
 //! practice missions of `tests/data/missions/` read from their OEM/AEM files.
 
 use std::collections::BTreeSet;
@@ -261,7 +261,7 @@ fn map_and_check(name: &str, mission: &Mission, facility: &Facility, scale: f64)
             ));
         }
     }
-    if row.problem.is_none() && 100 * (row.mapped + row.ramp_dropped) < 95 * row.hostable {
+    if row.problem.is_none() && 100 * row.mapped < 95 * row.hostable {
         row.problem = Some(format!(
             "maps {} of {} hostable samples; left out: {}",
             row.mapped,

@@ -3,12 +3,19 @@
 //! checked before it is accepted, with the plan verifier's check
 //! ([`crate::constraints::check_motion`]) at the controller rate between its samples, and
 //! re-solved with the failing rows of eq. 2.24 backed off where that check fails.
+//!
+//! The check also covers the ramps a plan joins the piece with ([`crate::session`]): the
+//! ramp-in extrapolates the piece's first state backwards along its rate, the ramp-out the
+//! last one forwards, so a piece that starts or ends on a binding constraint (the envelope
+//! or the slicer cut it there) has a ramp that crosses it. Such a ramp's violations back off
+//! their rows on the end sample, which leaves the end the slack its ramp needs instead of
+//! costing the samples a ramp would have to join further in.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::constraints::{check_motion, Check, MotionViolation, TimedState};
+use crate::constraints::{check_motion, Check, Constraints, MotionViolation, TimedState};
 use crate::facility::Robot;
 use crate::mapping::eval::LegEval;
 use crate::optimise::legs::{Piece, Tally};
@@ -97,6 +104,41 @@ pub fn timed_states(eval: &LegEval) -> Vec<TimedState> {
         .collect()
 }
 
+/// The violations of the ramps the plan would join `states` with (the first ramp the session
+/// planner tries, [`crate::session::MIN_RAMP_S`] or what the acceleration limits `accel`
+/// need), each moved onto the end sample its ramp joins (`between_samples` false): the ramp-in
+/// onto sample 0, the ramp-out onto the last. None when the limits admit no ramp (the session
+/// planner reports that).
+fn ramp_violations(
+    cons: &Constraints,
+    states: &[TimedState],
+    accel: &[gp12_kin::Joints; 2],
+    rate_hz: f64,
+) -> Result<Vec<MotionViolation>, String> {
+    use crate::session::{ramp, RampKind, MIN_RAMP_S};
+    let (Some(first), Some(last)) = (states.first(), states.last()) else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for (kind, end, sample) in [
+        (RampKind::In, first, 0),
+        (RampKind::Out, last, states.len() - 1),
+    ] {
+        let Ok(r) = ramp::plan(kind, &end.q, &end.qdot, accel, MIN_RAMP_S) else {
+            continue;
+        };
+        let rep = check_motion(cons, &crate::session::ramp_states(&r), rate_hz)
+            .map_err(|e| e.to_string())?;
+        out.extend(rep.violations.into_iter().map(|v| MotionViolation {
+            sample,
+            t: end.t(),
+            between_samples: false,
+            ..v
+        }));
+    }
+    Ok(out)
+}
+
 /// The outcome of [`certify`].
 pub(crate) struct Certified {
     /// The accepted run.
@@ -159,9 +201,14 @@ pub(crate) fn certify(
     let mut resolved_full = false;
     let mut accepted_backoffs = 0;
     let mut initial_violations = None;
+    let accel = Robot::BOTH.map(|r| piece.core.facility().robots[r.index()].accel_rad_s2);
+    // The last point whose piece is certified while its ramps are not (the ramps' back-offs
+    // must never cost the piece its certificate).
+    let mut clean: Option<(SqpReport, FullCheck, MotionSummary)> = None;
     let summary = loop {
         let states = timed_states(&check.eval);
         let rep = check_motion(piece.cons, &states, c.rate_hz).map_err(|e| e.to_string())?;
+        let ramps = ramp_violations(piece.cons, &states, &accel, c.rate_hz)?;
         let initial = *initial_violations.get_or_insert(rep.violations.len());
         let summary = MotionSummary {
             states: rep.states,
@@ -176,10 +223,16 @@ pub(crate) fn certify(
             .violations
             .iter()
             .any(|v| matches!(v.check, Check::JointStep { .. }));
-        if rep.violations.is_empty() || steps || rounds == c.rounds {
+        let done = rep.violations.is_empty() && ramps.is_empty();
+        if rep.violations.is_empty() && !ramps.is_empty() {
+            clean = Some((report.clone(), check.clone(), summary));
+        }
+        if done || steps || rounds == c.rounds {
             break summary;
         }
-        grow_backoffs(&mut backoff, &rep.violations, n, c.floor);
+        let mut failing = rep.violations;
+        failing.extend(ramps);
+        grow_backoffs(&mut backoff, &failing, n, c.floor);
         rounds += 1;
         let pairs: Vec<((usize, usize), f64)> = backoff.iter().map(|(&k, &v)| (k, v)).collect();
         let (r, r_check) = resolve(piece, &pairs, &report.x, &mut resolved_full, &mut tally)?;
@@ -190,7 +243,7 @@ pub(crate) fn certify(
             "leg {}: continuous-time back-off round {rounds}: {} violations, {} rows backed \
              off; re-solve {:?}, max constraint {:.3e} (samples {:.3e}), accepted {ok}",
             piece.core.leg().id,
-            rep.violations.len(),
+            failing.len(),
             pairs.len(),
             r.status,
             r.max_constraint,
@@ -204,6 +257,19 @@ pub(crate) fn certify(
         report = r;
         check = r_check;
         accepted_backoffs = pairs.len();
+    };
+    let summary = match clean {
+        // The ramps' back-offs led to a piece that is not certified: back to the last point
+        // that is (its ramps join further in).
+        Some((r, ch, s)) if summary.violations > 0 => {
+            report = r;
+            check = ch;
+            MotionSummary {
+                rounds: summary.rounds,
+                ..s
+            }
+        }
+        _ => summary,
     };
     Ok(Certified {
         report,

@@ -140,9 +140,11 @@ pub struct TrimmedSession {
 ///
 /// A leg the envelope or the slicer cut where a constraint binds starts or ends on that
 /// constraint, moving away from it (or towards it): no ramp with a continuous rate can join
-/// it there without crossing the constraint. Then the ramp joins a later first sample (an
-/// earlier last one), up to [`MAX_TRIM_SAMPLES`] in, and the samples outside the joins are
-/// dropped from the leg ([`TrimmedSession::trim`]); the samples kept are untouched.
+/// it there without crossing the constraint. The solver gives a piece's ends the slack its
+/// first ramps need where it can ([`crate::optimise::certify`]); where it cannot, the ramp
+/// joins a later first sample (an earlier last one), up to [`MAX_TRIM_SAMPLES`] in, and the
+/// samples outside the joins are dropped from the leg ([`TrimmedSession::trim`]); the samples
+/// kept are untouched.
 ///
 /// # Errors
 ///
