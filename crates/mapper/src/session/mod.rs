@@ -238,8 +238,12 @@ pub fn ramp_states(ramp: &Ramp) -> Vec<TimedState> {
 }
 
 /// The first ramp of `kind` that passes [`check_motion`]: [`MIN_RAMP_S`] (or what the limits
-/// need) first, then the shortest the limits allow (the rest point closest to the leg), then
-/// longer ones up to [`MAX_RAMP_S`].
+/// need) first, then the shortest the limits allow (the rest point closest to the leg).
+///
+/// Longer ramps are not tried: a ramp's path is the joint-space segment from its rest point to
+/// the join, along the leg's rate, `v₁ T / 2` long, at rates within `|v₁|`. A longer ramp
+/// flies a segment that contains the shorter one's, so where the shorter crosses a limit the
+/// longer does too.
 fn safe_ramp(
     c: &Constraints,
     kind: RampKind,
@@ -249,15 +253,15 @@ fn safe_ramp(
     rate_hz: f64,
 ) -> Result<Ramp, SessionError> {
     let mut first_failure: Option<(f64, MotionViolation)> = None;
-    let mut tries = vec![MIN_RAMP_S, RAMP_STEP_S];
-    let mut longer = 2.0 * MIN_RAMP_S;
-    while longer <= MAX_RAMP_S {
-        tries.push(longer);
-        longer *= 2.0;
-    }
-    for min_s in tries {
+    let mut tried = Vec::new();
+    for min_s in [MIN_RAMP_S, RAMP_STEP_S] {
         let r = ramp::plan(kind, &end.q, &end.qdot, accel, min_s)
             .map_err(|error| SessionError::Ramp { leg, kind, error })?;
+        if tried.contains(&r.duration_ns) {
+            // The limits need more than MIN_RAMP_S: both tries give the same ramp.
+            continue;
+        }
+        tried.push(r.duration_ns);
         let report = check_motion(c, &ramp_states(&r), rate_hz)
             .map_err(|error| SessionError::Constraint { leg, error })?;
         match report.violations.first() {
