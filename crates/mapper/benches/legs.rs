@@ -1,6 +1,10 @@
-//! The embedded mission (all 12 legs, downsampled, rescue starts and slicer on) on 1 and 2
-//! threads: criterion medians of the whole mission, after one printed run of each that
-//! lists every piece and checks that both thread counts give bit-identical solutions; and
+//! The solve step of the default run: the embedded mission and facility at the run's defaults
+//! (`MapSettings::default()`: δ_L = 1/2000, the hosting envelope computed once outside the
+//! timing), every leg cut and seeded by the envelope and its hosted pieces solved
+//! (`legs::solve_hosted`: downsampled, rescue starts and slicer on, each piece certified in
+//! continuous time, its ramps included) on 1 and 2 threads: criterion medians of the whole
+//! mission, after one printed run of each that lists every piece and checks that both thread
+//! counts give bit-identical solutions; and
 //! the continuous-time check of the accepted pieces alone (`legs/certify_check_1_thread`:
 //! `check_motion` at 250 Hz on every piece, the part of the solve `Certify` adds), whose
 //! median over `whole_mission_1_thread`'s is the check's share of the solve.
@@ -12,29 +16,33 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion};
 use raffaello_mapper::constraints::{check_motion, CollisionModel, Constraints};
 use raffaello_mapper::facility::Facility;
-use raffaello_mapper::optimise::legs::{solve, timed_states, LegStatus, SolveSettings};
+use raffaello_mapper::optimise::legs::{solve_hosted, timed_states, LegStatus, SolveSettings};
+use raffaello_mapper::run::{self, MapSettings};
 
 fn benches(c: &mut Criterion) {
-    let f = Facility::raffaello();
-    let legs = raffaello_mapper::preprocess::legs(
+    let settings = MapSettings::default();
+    let hosted = run::envelope(
         raffaello_mapper::mission::itokawa::mission(),
-        &raffaello_mapper::preprocess::PreprocessSettings::default(),
+        &Facility::raffaello(),
+        &settings,
     )
     .expect("embedded mission");
+    let (f, legs, envelope) = (&hosted.facility, &hosted.legs, &hosted.envelope);
     let samples: usize = legs.iter().map(|l| l.samples.len()).sum();
     let s1 = SolveSettings {
         threads: Some(1),
-        ..SolveSettings::default()
+        ..settings.solve.clone()
     };
     let s2 = SolveSettings {
         threads: Some(2),
-        ..SolveSettings::default()
+        ..settings.solve.clone()
     };
+    let solve = |s: &SolveSettings| solve_hosted(f, legs, envelope, s, None);
     let t = std::time::Instant::now();
-    let out = solve(&f, &legs, &s1, None);
+    let out = solve(&s1);
     let t1 = t.elapsed();
     let t = std::time::Instant::now();
-    let out2 = solve(&f, &legs, &s2, None);
+    let out2 = solve(&s2);
     let t2 = t.elapsed();
     let same = out.len() == out2.len()
         && out
@@ -68,14 +76,14 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     for (threads, s) in [(1usize, &s1), (2, &s2)] {
         g.bench_function(format!("whole_mission_{threads}_thread"), |b| {
-            b.iter(|| black_box(solve(&f, &legs, s, None)))
+            b.iter(|| black_box(solve(s)))
         });
     }
     let checks: Vec<_> = out
         .iter()
         .filter(|o| o.motion.is_some())
         .map(|o| {
-            let c = Constraints::new(&f, o.leg.hemisphere, CollisionModel::default()).unwrap();
+            let c = Constraints::new(f, o.leg.hemisphere, CollisionModel::default()).unwrap();
             (c, timed_states(&o.eval))
         })
         .collect();
