@@ -353,6 +353,29 @@ fn nothing_hostable_is_one_plain_message_exit_1_and_no_plan() {
             "{m}"
         );
         assert!(!dir.path().join("raffaello-plan.mcap").exists(), "{cmd}");
+        // With the lamp searched, the message does not send the user back to --lamp auto.
+        let r = run_in(
+            dir.path(),
+            &[
+                cmd,
+                "--threads",
+                "2",
+                "--csv",
+                csv,
+                "--length-scale",
+                "1/100000",
+                "--lamp",
+                "auto",
+                "--quiet",
+            ],
+            "",
+        );
+        assert_eq!(r.code, 1, "{cmd} --lamp auto: {}\n{}", r.stdout, r.stderr);
+        let m = r.stderr.trim();
+        assert!(m.contains("nothing hostable"), "{m}");
+        assert!(m.contains("[lamp_region]"), "{m}");
+        assert!(!m.contains("--lamp auto"), "{m}");
+        assert!(!dir.path().join("raffaello-plan.mcap").exists(), "{cmd}");
     }
 }
 

@@ -219,18 +219,33 @@ pub(crate) fn bindings_json(b: &[(Binding, usize)]) -> serde_json::Value {
 }
 
 /// The message of a run whose envelope hosts no sample (`map` and `envelope` exit 1 with it):
-/// one line, the families that bind with their samples, and what to try. (Which way δ_L
-/// should move does not follow from the family: out of reach is what a scene far too large
-/// and one far too small both give, so the message points at the scan.)
-pub(crate) fn nothing_hostable(envelope: &Envelope, length_scale: f64) -> String {
+/// one line, the families that bind with their samples, and what to try (`--lamp auto` unless
+/// `lamp_searched`: then the search found no lamp pose in the facility's `[lamp_region]` that
+/// hosts a sample). Which way δ_L should move does not follow from the family: out of reach
+/// is what a scene far too large and one far too small both give, so the message points at
+/// the scan.
+pub(crate) fn nothing_hostable(
+    envelope: &Envelope,
+    length_scale: f64,
+    lamp_searched: bool,
+) -> String {
     format!(
         "nothing hostable at length scale {}: 0 of {} mission samples can be hosted by any \
-         placement (binding, with samples: {}); try --lamp auto (a lamp pose for this \
-         mission), --length-scale auto or another --length-scale (`raffaello-map envelope \
-         --scan-scale` shows the hostable share at each)",
+         placement{} (binding, with samples: {}); try {}--length-scale auto or another \
+         --length-scale (`raffaello-map envelope --scan-scale` shows the hostable share at each)",
         scale_str(length_scale),
         envelope.mission_samples(),
+        if lamp_searched {
+            " with any lamp pose of the facility's [lamp_region]"
+        } else {
+            ""
+        },
         bindings_str(&envelope.bindings()),
+        if lamp_searched {
+            "a wider [lamp_region], "
+        } else {
+            "--lamp auto (a lamp pose for this mission), "
+        },
     )
 }
 

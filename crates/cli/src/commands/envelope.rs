@@ -69,7 +69,11 @@ pub(crate) fn run(args: &EnvelopeArgs) -> anyhow::Result<Outcome> {
         )?;
     }
     Ok(if envelope.hostable() == 0 {
-        Outcome::Failure(hosting::nothing_hostable(envelope, length_scale))
+        Outcome::Failure(hosting::nothing_hostable(
+            envelope,
+            length_scale,
+            hosted.lamp.is_some(),
+        ))
     } else {
         Outcome::Success
     })

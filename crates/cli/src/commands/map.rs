@@ -407,6 +407,7 @@ pub(crate) fn run(args: &MapArgs) -> anyhow::Result<Outcome> {
         return Ok(Outcome::Failure(hosting::nothing_hostable(
             &hosted.run.envelope,
             length_scale,
+            hosted.lamp.is_some(),
         )));
     }
     let facility_file = config.write_facility.clone();
