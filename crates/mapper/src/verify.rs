@@ -38,7 +38,7 @@ use crate::plan as goals_msg;
 use crate::plan::goals::{self, GoalSettings, GoalShape};
 use crate::plan::transfers::at_rest;
 use crate::plan::{Plan, ReadGoal, ReadLeg};
-use crate::session::ramp::hermite_end_accels;
+use crate::session::ramp::hermite_segment_peak;
 
 /// A violation in a plan leg.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -499,31 +499,23 @@ pub fn check_goals(
 
 /// The first joint whose acceleration on the cubic Hermite segments through `ramp` exceeds
 /// `accel` (rad/s², per robot and joint), in words.
-#[allow(clippy::needless_range_loop)] // r and j index the states' arrays too
 fn accel_excess(ramp: &[TimedState], accel: &[[f64; 6]; 2]) -> Option<String> {
-    for w in ramp.windows(2) {
+    ramp.windows(2).find_map(|w| {
         let h = w[1].ns.saturating_sub(w[0].ns) as f64 * 1e-9;
-        for r in 0..2 {
-            for j in 0..6 {
-                let (a0, a1) = hermite_end_accels(
-                    w[0].q[r][j],
-                    w[0].qdot[r][j],
-                    w[1].q[r][j],
-                    w[1].qdot[r][j],
-                    h,
-                );
-                let a = a0.abs().max(a1.abs());
+        let peak = hermite_segment_peak(h, (&w[0].q, &w[0].qdot), (&w[1].q, &w[1].qdot));
+        (0..2)
+            .flat_map(|r| (0..6).map(move |j| (r, j)))
+            .find_map(|(r, j)| {
+                let a = peak[r][j];
                 // NaN counts as an excess.
-                if a.is_nan() || a > accel[r][j] {
-                    return Some(format!(
-                        "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
-                        w[0].t(),
-                        r + 1,
-                        accel[r][j]
-                    ));
-                }
-            }
-        }
-    }
-    None
+                (a.is_nan() || a > accel[r][j]).then(|| {
+                    format!(
+                    "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
+                    w[0].t(),
+                    r + 1,
+                    accel[r][j]
+                )
+                })
+            })
+    })
 }

@@ -127,26 +127,34 @@ impl Ramp {
     /// Largest `|q̈|` per robot and joint of the cubic Hermite segments through the points
     /// (the motion a controller flies through them; a segment's acceleration is linear in
     /// time, so its largest value is at an end).
-    #[allow(clippy::needless_range_loop)] // r and j index the points' arrays too
     pub fn hermite_peak_accel(&self) -> [Joints; 2] {
-        let mut peak = [[0.0; 6]; 2];
-        for w in self.points.windows(2) {
+        self.points.windows(2).fold([[0.0; 6]; 2], |mut peak, w| {
             let h = (w[1].offset_ns - w[0].offset_ns) as f64 * 1e-9;
-            for r in 0..2 {
-                for j in 0..6 {
-                    let (a0, a1) = hermite_end_accels(
-                        w[0].q[r][j],
-                        w[0].qdot[r][j],
-                        w[1].q[r][j],
-                        w[1].qdot[r][j],
-                        h,
-                    );
-                    peak[r][j] = f64::max(peak[r][j], a0.abs().max(a1.abs()));
-                }
+            let seg = hermite_segment_peak(h, (&w[0].q, &w[0].qdot), (&w[1].q, &w[1].qdot));
+            for (p, s) in peak.iter_mut().flatten().zip(seg.iter().flatten()) {
+                *p = f64::max(*p, *s);
             }
-        }
-        peak
+            peak
+        })
     }
+}
+
+/// Largest `|q̈|` per robot and joint on the cubic Hermite segment of `h` seconds from the
+/// state `(q, qdot)` of both robots at `from` to the one at `to`: the larger of
+/// [`hermite_end_accels`] at its two ends (the acceleration is linear in between). NaN only
+/// when both ends are.
+pub fn hermite_segment_peak(
+    h: f64,
+    from: (&[Joints; 2], &[Joints; 2]),
+    to: (&[Joints; 2], &[Joints; 2]),
+) -> [Joints; 2] {
+    std::array::from_fn(|r| {
+        std::array::from_fn(|j| {
+            let (a0, a1) =
+                hermite_end_accels(from.0[r][j], from.1[r][j], to.0[r][j], to.1[r][j], h);
+            a0.abs().max(a1.abs())
+        })
+    })
 }
 
 /// Accelerations at the start and the end of the cubic Hermite segment from `(p0, v0)` to
