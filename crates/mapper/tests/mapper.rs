@@ -38,6 +38,7 @@ mod session_goals;
 mod session_transfer;
 mod sqp_analytic;
 mod urdf_cell;
+mod urdf_yaskawa;
 mod validation_joint_wrap;
 mod validation_leg;
 mod validation_mission;
