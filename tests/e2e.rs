@@ -6,6 +6,8 @@
 mod cli_bad_mission;
 /// --version everywhere, -o/--out on every writer, completions, man pages, debug logging.
 mod cli_consistency;
+/// Controllers: goal joint names from the facility, inspect's transfers, verify's transfer count.
+mod cli_controller;
 /// envelope, --scan-scale, --length-scale auto, a run that can host nothing.
 mod cli_envelope;
 /// map --facility: static facility checks (exit 2, the key); the mount follows --length-scale.

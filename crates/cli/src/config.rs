@@ -199,10 +199,14 @@ impl MapConfig {
             settings.solve.certify.rate_hz = m.controller_rate;
             settings.leg_gap_s = m.leg_gap;
             settings.record_timings = m.record_timings;
+            // The facility's goal joint names, checked with the shape below (exit 2, naming
+            // the key).
             settings.goals = raffaello_mapper::plan::GoalSettings {
                 controller: m.controller.into(),
                 shape: m.goals.into(),
-            };
+                ..Default::default()
+            }
+            .with_facility_names(&facility);
         }
         settings.validate()?;
         raffaello_mapper::run::facility_at_length_scale(&facility, length_scale)?;

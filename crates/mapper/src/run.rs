@@ -293,6 +293,12 @@ pub fn map_hosted(
         legs,
         envelope,
     } = hosted;
+    // The goals carry the facility's joint names: one goal's names must be distinct.
+    settings
+        .goals
+        .clone()
+        .with_facility_names(&facility)
+        .validate()?;
     // The envelope cuts the legs and seeds their pieces; unhostable samples are not solved.
     let outcomes = legs::solve_hosted(&facility, &legs, &envelope, &settings.solve, progress);
     let rate_hz = settings.solve.certify.rate_hz;
@@ -655,7 +661,7 @@ fn plan_input(
             leg_gap_s,
             leg_gap_requested_s,
             transfers: transfer_records,
-            goals: settings.goals,
+            goals: settings.goals.clone().with_facility_names(facility),
             skipped,
             // A caller that chose the lamp with `lamp::search` records it here.
             lamp: None,

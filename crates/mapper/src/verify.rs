@@ -68,6 +68,11 @@ pub struct VerifyReport {
     pub transfer_violations: Vec<PlanViolation>,
     /// Transfers checked.
     pub transfers: usize,
+    /// Of [`VerifyReport::states`], those of the transfers.
+    pub transfer_states: usize,
+    /// Of [`VerifyReport::goal_issues`], those of the transfers (their goals, joins, holds
+    /// and accelerations).
+    pub transfer_goal_issues: usize,
 }
 
 /// A goal that its controller would refuse, or that does not play the verified motion.
@@ -149,6 +154,7 @@ fn check_transfers(
     let settings = &plan.record.goals;
     let records = &plan.record.transfers;
     let mut issue = |leg: usize, topic: &str, what: String| {
+        report.transfer_goal_issues += 1;
         report.goal_issues.push(GoalIssue {
             leg,
             topic: topic.to_string(),
@@ -319,6 +325,7 @@ fn check_transfers(
             let c = Constraints::new(facility, h, CollisionModel::default()).map_err(err)?;
             let r = check_motion(&c, &part, rate_hz).map_err(err)?;
             report.states += r.states;
+            report.transfer_states += r.states;
             report.proved_states += r.proved_states;
             violations.extend(
                 r.violations
@@ -342,6 +349,7 @@ fn check_transfers(
         ));
     }
     report.transfer_violations.extend(violations);
+    report.transfer_goal_issues += issues.len();
     for (leg, topic, what) in issues {
         report.goal_issues.push(GoalIssue { leg, topic, what });
     }

@@ -22,7 +22,11 @@ pub(crate) fn default_run() -> &'static MapRun {
 /// decoded.
 pub(crate) fn plan_for(controller: Controller, shape: GoalShape) -> Plan {
     let mut input = default_run().plan.clone();
-    input.record.goals = GoalSettings { controller, shape };
+    input.record.goals = GoalSettings {
+        controller,
+        shape,
+        ..GoalSettings::default()
+    };
     let (bytes, _) = plan::encode(&input).unwrap();
     plan::read(&bytes).unwrap()
 }

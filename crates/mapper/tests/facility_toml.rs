@@ -248,3 +248,30 @@ fn targets_on_the_beam_are_reachable_by_gp12_2() {
 fn print_default() {
     println!("{}", Facility::raffaello().to_toml());
 }
+
+#[test]
+fn goal_joint_names_round_trip_and_are_refused_by_key_and_line() {
+    let mut f = Facility::raffaello();
+    let names: [String; 6] = std::array::from_fn(|j| format!("arm2/j{}", j + 1));
+    f.robots[TARGET].goal_joint_names = Some(names.clone());
+    let text = f.to_toml();
+    assert!(text.contains("goal_joint_names = [\"arm2/j1\""), "{text}");
+    let back = Facility::from_toml_str(&text, "lab.toml").unwrap();
+    assert_eq!(back, f);
+    assert_eq!(back.robots[CAMERA].goal_joint_names, None);
+    // A name twice: refused at its key and line.
+    let bad = text.replace("\"arm2/j5\"", "\"arm2/j2\"");
+    let e = Facility::from_toml_str(&bad, "lab.toml").unwrap_err();
+    assert_eq!(e.kind(), FacilityErrorKind::Invalid);
+    assert_eq!(e.key(), "robots[1].goal_joint_names[4]");
+    let line = bad
+        .lines()
+        .position(|l| l.starts_with("goal_joint_names"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.line(), Some(line), "{e}");
+    // Five names are a type error of the key.
+    let five = text.replace(", \"arm2/j6\"", "");
+    let e = Facility::from_toml_str(&five, "lab.toml").unwrap_err();
+    assert!(e.to_string().contains("goal_joint_names"), "{e}");
+}

@@ -80,7 +80,7 @@ fn motoros2_goals_pass_its_checks_per_robot_and_combined() {
                     GoalShape::PerRobot => raffaello_mapper::facility::Robot::from_index(k),
                     GoalShape::Combined => None,
                 };
-                let s = p.record.goals;
+                let s = &p.record.goals;
                 assert!(
                     goals::check_goal(Controller::Motoros2, &s.goal_names(robot), t).is_empty()
                 );

@@ -1,5 +1,7 @@
 //! `raffaello-map inspect PLAN.mcap`: legs, durations, sample counts, solution x, statuses,
-//! scales and the inputs recorded in a plan.
+//! scales and the inputs recorded in a plan; the transfers between legs (legs joined,
+//! hemispheres, routes, hold, duration, gap and whether it grew, goals); with `--json` also
+//! every goal message in log order (topic, start, leg or gap, points, joint names).
 
 use crate::cli::InspectArgs;
 use crate::Outcome;
@@ -20,12 +22,32 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             .iter()
             .map(|l| serde_json::json!({"record": l.record, "validation": l.validation}))
             .collect();
+        let transfers: Vec<_> = gaps(&p)
+            .iter()
+            .map(|g| {
+                let r = g.record;
+                serde_json::json!({
+                    "gap": r.gap,
+                    "legs": r.legs,
+                    "hemispheres": r.hemispheres,
+                    "routes": r.routes,
+                    "hold_s": r.hold_s,
+                    "duration_s": r.duration_s,
+                    "gap_s": r.gap_s,
+                    "gap_requested_s": r.gap_requested_s,
+                    "grew": r.gap_requested_s.is_some(),
+                    "goals": g.goals,
+                })
+            })
+            .collect();
         let v = serde_json::json!({
             "run": p.record,
             "library": p.library,
             "chunks": p.chunks,
             "messages": p.messages,
             "legs": legs,
+            "transfers": transfers,
+            "goals": goal_list(&p),
             "facility_sha256": plan::sha256_hex(p.facility_toml.as_bytes()),
         });
         crate::outln!("{}", serde_json::to_string_pretty(&v)?)?;
@@ -163,5 +185,136 @@ pub(crate) fn run(args: &InspectArgs) -> anyhow::Result<Outcome> {
             r.iterations
         )?;
     }
+    let gaps = gaps(&p);
+    if !gaps.is_empty() {
+        crate::outln!(
+            "{:>4} {:>11} {:>13} {:>26} {:>9} {:>13} {:>9} {:>5} {:>6}",
+            "gap",
+            "legs",
+            "hemispheres",
+            "routes",
+            "hold [s]",
+            "duration [s]",
+            "gap [s]",
+            "grew",
+            "goals"
+        )?;
+    }
+    for g in &gaps {
+        let r = g.record;
+        let routes: Vec<String> = r.routes.iter().map(route_str).collect();
+        crate::outln!(
+            "{:>4} {:>11} {:>13} {:>26} {:>9.1} {:>13.3} {:>9.3} {:>5} {:>6}",
+            r.gap,
+            format!("{} -> {}", r.legs[0], r.legs[1]),
+            format!("{} -> {}", hemi(r.hemispheres[0]), hemi(r.hemispheres[1])),
+            routes.join("+"),
+            r.hold_s,
+            r.duration_s,
+            r.gap_s,
+            match r.gap_requested_s {
+                Some(_) => "yes",
+                None => "no",
+            },
+            g.goals
+        )?;
+    }
     Ok(Outcome::Success)
+}
+
+/// One gap between legs: its run-record entry and the transfer goals the plan holds for it
+/// (per robot, or combined).
+struct Gap<'a> {
+    record: &'a plan::TransferRecord,
+    goals: usize,
+}
+
+/// The gaps of `p` in order, each with the number of its transfer goals: those logged from
+/// the end of the leg's goal (its ramp-out's rest) to the start of the next leg's goal.
+fn gaps(p: &plan::Plan) -> Vec<Gap<'_>> {
+    let per = p.record.goals.goals_per_leg();
+    let span = |l: &plan::ReadLeg| {
+        l.goals.first().map(|g| {
+            let last = g
+                .trajectory
+                .points
+                .last()
+                .map_or(0, |x| x.time_from_start.nanos());
+            (g.start_ns, g.start_ns + last)
+        })
+    };
+    p.record
+        .transfers
+        .iter()
+        .map(|record| {
+            let k = record.gap;
+            let bounds = (
+                p.legs.get(k).and_then(span),
+                p.legs.get(k + 1).and_then(span),
+            );
+            let goals = match bounds {
+                (Some((_, end)), Some((start, _))) => {
+                    p.transfers
+                        .iter()
+                        .filter(|g| g.start_ns >= end && g.start_ns < start)
+                        .count()
+                        / per
+                }
+                _ => 0,
+            };
+            Gap { record, goals }
+        })
+        .collect()
+}
+
+/// Every goal message of `p` (legs' and transfers'), in log order: topic, start (plan time,
+/// ns), leg id or gap index, points, joint names.
+fn goal_list(p: &plan::Plan) -> Vec<serde_json::Value> {
+    let mut out: Vec<(u64, usize, serde_json::Value)> = Vec::new();
+    let one = |g: &plan::ReadGoal, what: (&str, usize)| {
+        serde_json::json!({
+            "topic": g.topic,
+            "start_ns": g.start_ns,
+            what.0: what.1,
+            "points": g.trajectory.points.len(),
+            "joint_names": g.trajectory.joint_names,
+        })
+    };
+    for l in &p.legs {
+        for g in &l.goals {
+            out.push((g.start_ns, out.len(), one(g, ("leg", l.record.summary.id))));
+        }
+    }
+    for g in &p.transfers {
+        // The gap whose legs' goals frame it: the last leg whose goal starts before it.
+        let gap = p
+            .legs
+            .iter()
+            .rposition(|l| l.goals.first().is_some_and(|x| x.start_ns <= g.start_ns))
+            .unwrap_or(0);
+        out.push((g.start_ns, out.len(), one(g, ("gap", gap))));
+    }
+    // Stable by start time: at equal starts the order of the stream (GP12_1 before GP12_2).
+    out.sort_by_key(|(t, i, _)| (*t, *i));
+    out.into_iter().map(|(_, _, v)| v).collect()
+}
+
+/// `N` or `S`.
+fn hemi(h: raffaello_mapper::leg::Hemisphere) -> &'static str {
+    match h {
+        raffaello_mapper::leg::Hemisphere::North => "N",
+        raffaello_mapper::leg::Hemisphere::South => "S",
+    }
+}
+
+/// A route as the run record names it.
+fn route_str(r: &raffaello_mapper::session::Route) -> String {
+    use raffaello_mapper::session::Route;
+    match r {
+        Route::Straight => "straight".into(),
+        Route::OneAtATime => "one_at_a_time".into(),
+        Route::ViaPark => "via_park".into(),
+        Route::Searched { iterations } => format!("searched({iterations})"),
+        Route::Stay => "stay".into(),
+    }
 }

@@ -39,6 +39,20 @@ pub(crate) struct VerifyReport {
     pub(crate) states: usize,
     /// Of the interpolated states, those inside pieces proved in continuous time.
     pub(crate) proved_states: usize,
+    /// The transfers' part of the check.
+    pub(crate) transfers: TransferSummary,
+}
+
+/// The transfers' part of `verify`: gaps checked, their states (also counted in the totals)
+/// and their violations (motion and goal issues, also in the totals).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub(crate) struct TransferSummary {
+    /// Transfers checked (one per gap between legs).
+    pub(crate) count: usize,
+    /// States of the transfers checked.
+    pub(crate) states: usize,
+    /// Violations in the transfers.
+    pub(crate) violations: usize,
 }
 
 /// Check every leg of `plan` in `facility` at `rate` Hz (deterministic for any thread count).
@@ -88,6 +102,11 @@ pub(crate) fn verify_plan(
             .collect(),
         states: r.states,
         proved_states: r.proved_states,
+        transfers: TransferSummary {
+            count: r.transfers,
+            states: r.transfer_states,
+            violations: r.transfer_violations.len() + r.transfer_goal_issues,
+        },
     })
 }
 
@@ -106,6 +125,8 @@ pub(crate) struct VerifySummary {
     pub(crate) proved_states: usize,
     /// Violations found.
     pub(crate) violations: usize,
+    /// The transfers' share: `{"count", "states", "violations"}`.
+    pub(crate) transfers: TransferSummary,
     /// Controller rate of the interpolation, Hz.
     pub(crate) rate_hz: f64,
     /// No violation.
@@ -123,6 +144,7 @@ impl VerifySummary {
             states: report.states,
             proved_states: report.proved_states,
             violations: report.violations.len(),
+            transfers: report.transfers,
             rate_hz: args.controller_rate,
             ok: report.violations.is_empty(),
             first: report.violations.first().cloned(),
@@ -133,14 +155,17 @@ impl VerifySummary {
     fn line(&self) -> String {
         format!(
             "{}: {} legs, {} samples, {} states checked at {} Hz ({} of them inside intervals \
-             proved in continuous time): {} violations",
+             proved in continuous time): {} violations; {} transfers, {} states, {} violations",
             self.plan,
             self.legs,
             self.samples,
             self.states,
             self.rate_hz,
             self.proved_states,
-            self.violations
+            self.violations,
+            self.transfers.count,
+            self.transfers.states,
+            self.transfers.violations
         )
     }
 }

@@ -123,6 +123,12 @@ pub struct RobotMount {
     /// `accel_rad_s2`); absent, the embedded conservative values.
     #[serde(default = "default_accel_rad_s2")]
     pub accel_rad_s2: [f64; 6],
+    /// Joint names S … T that this robot's goals carry, replacing the controller's defaults
+    /// for every goal shape ([`crate::plan::GoalSettings::joint_names`]): six distinct
+    /// non-empty names. Optional in a facility file (key `goal_joint_names`); absent, the
+    /// defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_joint_names: Option<[String; 6]>,
     /// Radius of the base column capsule (B origin → J1), m.
     pub base_radius_m: f64,
     /// Capsule radii of the links between consecutive joint points J1→J2, J2→J3, J3→J4,

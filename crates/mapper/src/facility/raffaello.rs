@@ -128,6 +128,7 @@ fn gp12_1() -> RobotMount {
         upper_deg: [170.0, 155.0, 150.0, 200.0, 140.0, 455.0],
         speed_rad_s: SPEEDS_RAD_S,
         accel_rad_s2: ACCEL_RAD_S2,
+        goal_joint_names: None,
         base_radius_m: BASE_RADIUS_M,
         link_radii_m: LINK_RADII_M,
     }
@@ -156,6 +157,7 @@ fn gp12_2() -> RobotMount {
         upper_deg: [170.0, 155.0, 150.0, 200.0, 90.0, 455.0],
         speed_rad_s: SPEEDS_RAD_S,
         accel_rad_s2: ACCEL_RAD_S2,
+        goal_joint_names: None,
         base_radius_m: BASE_RADIUS_M,
         link_radii_m: LINK_RADII_M,
     }

@@ -85,6 +85,8 @@ const HEADER: &str = "\
 # RAFFAELLO facility (raffaello-map). Frame {G}: origin at the base of GP12_1, z up, metres.
 # Angles named *_deg are degrees; rpy = roll, pitch, yaw with R = Rz(yaw) Ry(pitch) Rx(roll).
 # Values marked \"assumption\" are not given by the thesis; they are documented choices.
+# Optional in each robots table: goal_joint_names = [six names, S to T], the joint names
+# its goals carry (default: the controller's, see `map --controller`).
 ";
 
 /// Appends `text` as `# ` comment lines.

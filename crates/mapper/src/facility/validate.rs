@@ -582,7 +582,25 @@ impl RobotMount {
             positive(self.accel_rad_s2[j], &k(&format!("accel_rad_s2[{j}]")))?;
             positive(self.link_radii_m[j], &k(&format!("link_radii_m[{j}]")))?;
         }
-        positive(self.base_radius_m, &k("base_radius_m"))
+        positive(self.base_radius_m, &k("base_radius_m"))?;
+        if let Some(names) = &self.goal_joint_names {
+            for (j, name) in names.iter().enumerate() {
+                let key = k(&format!("goal_joint_names[{j}]"));
+                if name.trim().is_empty() {
+                    return Err(FacilityError::invalid(
+                        key,
+                        format!("the {} joint's goal name is empty", JOINT_NAMES[j]),
+                    ));
+                }
+                if let Some(i) = names[..j].iter().position(|n| n == name) {
+                    return Err(FacilityError::invalid(
+                        key,
+                        format!("goal name `{name}` is also joint {i}'s: six distinct names"),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 

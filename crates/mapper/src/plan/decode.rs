@@ -285,7 +285,7 @@ fn messages(bytes: &[u8], goal_settings: &GoalSettings) -> Result<Decoded, PlanE
     Ok(Decoded {
         states,
         goals,
-        goal_settings: *goal_settings,
+        goal_settings: goal_settings.clone(),
         records,
         validations,
         counts,

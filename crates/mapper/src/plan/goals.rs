@@ -111,14 +111,26 @@ pub enum GoalShape {
     Combined,
 }
 
-/// The controller and the shape of the goals, recorded in the run record.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// The controller, the shape of the goals and the joint names they carry, recorded in the
+/// run record.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoalSettings {
     /// Who plays the goals.
     pub controller: Controller,
     /// How they are cut.
     pub shape: GoalShape,
+    /// Joint names per robot (S … T) that replace the controller's defaults in every goal,
+    /// `None` for a robot that keeps them: the facility's `goal_joint_names`
+    /// ([`GoalSettings::with_facility_names`]). Absent from the record when neither robot has
+    /// any.
+    #[serde(default, skip_serializing_if = "no_names")]
+    pub names: [Option<[String; 6]>; 2],
+}
+
+/// True when no robot has its own goal joint names.
+fn no_names(names: &[Option<[String; 6]>; 2]) -> bool {
+    names.iter().all(Option::is_none)
 }
 
 /// Errors of shaping goals.
@@ -127,6 +139,17 @@ pub enum GoalError {
     /// A combined goal for a controller other than MotoROS2.
     #[error("combined goals are for MotoROS2 only (controller {0})")]
     CombinedNeedsMotoros2(&'static str),
+    /// A goal joint name that is empty or not distinct among the names one goal carries (six
+    /// per robot, twelve combined).
+    #[error("facility key `{key}`: goal joint name `{name}` {why}")]
+    JointName {
+        /// The facility key of the name, e.g. `robots[1].goal_joint_names[0]`.
+        key: String,
+        /// The name.
+        name: String,
+        /// What is wrong with it.
+        why: String,
+    },
     /// The leg needs more points than the controller takes, even resampled.
     #[error(
         "leg {leg}: {points} goal points at a resampling tolerance of {RESAMPLE_TOLERANCE_RAD} \
@@ -152,13 +175,61 @@ impl GoalSettings {
         if self.shape == GoalShape::Combined && self.controller != Controller::Motoros2 {
             return Err(GoalError::CombinedNeedsMotoros2(self.controller.name()));
         }
+        // The names of one goal: each robot's, and both robots' together when combined.
+        let mut seen: Vec<(Robot, usize, String)> = Vec::with_capacity(12);
+        for robot in Robot::BOTH {
+            if self.shape == GoalShape::PerRobot {
+                seen.clear();
+            }
+            for (j, name) in self.joint_names(robot).into_iter().enumerate() {
+                let key = format!("robots[{}].goal_joint_names[{j}]", robot.index());
+                let why = if name.trim().is_empty() {
+                    Some("is empty".to_string())
+                } else {
+                    seen.iter().find(|s| s.2 == name).map(|(r, i, _)| {
+                        let whose = if *r == robot {
+                            format!("joint {i}'s")
+                        } else {
+                            format!("GP12_{}'s joint {i}'s", r.number())
+                        };
+                        format!(
+                            "is also {whose}: the {} names of a goal must be distinct",
+                            if self.shape == GoalShape::Combined {
+                                12
+                            } else {
+                                6
+                            }
+                        )
+                    })
+                };
+                if let Some(why) = why {
+                    return Err(GoalError::JointName { key, name, why });
+                }
+                seen.push((robot, j, name));
+            }
+        }
         Ok(())
     }
 
-    /// Joint names of `robot` in its goals: the plan's (`gp12_N/joint_s` …) for ros2-control
-    /// and none; MotoROS2's defaults, `joint_1` … `joint_6` (each arm on its own single-group
-    /// controller) or `group_N/joint_1` … (both arms as groups of one controller).
+    /// The same settings with the facility's goal joint names (`goal_joint_names` of each
+    /// robot) where it states them; a robot without keeps its names here.
+    pub fn with_facility_names(mut self, facility: &crate::facility::Facility) -> Self {
+        for robot in Robot::BOTH {
+            if let Some(names) = &facility.robots[robot].goal_joint_names {
+                self.names[robot] = Some(names.clone());
+            }
+        }
+        self
+    }
+
+    /// Joint names of `robot` in its goals: its own [`GoalSettings::names`] when given, else
+    /// the controller's defaults: the plan's (`gp12_N/joint_s` …) for ros2-control and none;
+    /// MotoROS2's `joint_1` … `joint_6` (each arm on its own single-group controller) or
+    /// `group_N/joint_1` … (both arms as groups of one controller).
     pub fn joint_names(&self, robot: Robot) -> [String; 6] {
+        if let Some(names) = &self.names[robot] {
+            return names.clone();
+        }
         match (self.controller, self.shape) {
             (Controller::Motoros2, GoalShape::PerRobot) => {
                 std::array::from_fn(|j| format!("joint_{}", j + 1))
@@ -522,11 +593,13 @@ mod tests {
         let bad = GoalSettings {
             controller: Controller::Ros2Control,
             shape: GoalShape::Combined,
+            ..GoalSettings::default()
         };
         assert!(bad.validate().is_err());
         let m = GoalSettings {
             controller: Controller::Motoros2,
             shape: GoalShape::Combined,
+            ..GoalSettings::default()
         };
         m.validate().unwrap();
         let names = m.goal_names(None);
@@ -536,11 +609,53 @@ mod tests {
         let p = GoalSettings {
             controller: Controller::Motoros2,
             shape: GoalShape::PerRobot,
+            ..GoalSettings::default()
         };
         assert_eq!(p.joint_names(Robot::Target)[2], "joint_3");
         assert_eq!(
             GoalSettings::default().joint_names(Robot::Target)[0],
             "gp12_2/joint_s"
+        );
+    }
+
+    #[test]
+    fn named_goals_carry_the_names_and_refuse_duplicates() {
+        let six = |p: &str| -> [String; 6] { std::array::from_fn(|j| format!("{p}{j}")) };
+        let mut s = GoalSettings {
+            controller: Controller::Motoros2,
+            shape: GoalShape::Combined,
+            names: [Some(six("a")), None],
+        };
+        s.validate().unwrap();
+        let names = s.goal_names(None);
+        assert_eq!(names[..6], six("a"));
+        assert_eq!(names[6], "group_2/joint_1");
+        // A goal with the controller's default names for GP12_1 is refused.
+        let states: Vec<TimedState> = (0..3).map(|k| st(k * 100_000_000, 0.0, 0.0)).collect();
+        let mut g = goal_messages(&s, &states).remove(0);
+        assert!(check_goal(s.controller, &names, &g).is_empty());
+        g.joint_names[0] = "group_1/joint_1".into();
+        let issues = check_goal(s.controller, &names, &g);
+        assert!(
+            issues.iter().any(|i| i.contains("unknown joint name")),
+            "{issues:?}"
+        );
+        // Twelve distinct with combined goals; per robot each arm's six.
+        s.names = [Some(six("a")), Some(six("a"))];
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("robots[1].goal_joint_names[0]"), "{e}");
+        s.shape = GoalShape::PerRobot;
+        s.validate().unwrap();
+        let mut dup = six("a");
+        dup[4] = "a1".into();
+        s.names = [None, Some(dup)];
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("robots[1].goal_joint_names[4]"), "{e}");
+        s.names = [Some(std::array::from_fn(|_| String::new())), None];
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("robots[0].goal_joint_names[0]") && e.contains("empty"),
+            "{e}"
         );
     }
 
@@ -577,6 +692,7 @@ mod tests {
         let s = GoalSettings {
             controller: Controller::Motoros2,
             shape: GoalShape::PerRobot,
+            ..GoalSettings::default()
         };
         let states: Vec<TimedState> = (0..5)
             .map(|k| {
