@@ -57,7 +57,8 @@ pub(crate) enum Command {
     Envelope(EnvelopeArgs),
     /// Re-check every sample of a plan, and the motion between samples, against the limits.
     Verify(VerifyArgs),
-    /// Summarise a plan: legs, durations, samples, solution x, statuses, scales, inputs.
+    /// Summarise a plan: legs, durations, samples, solution x, statuses, scales, inputs, and the
+    /// transfers between legs.
     Inspect(InspectArgs),
     /// Print the default facility (RAFFAELLO) as TOML; edit it and pass it with --facility.
     Facility(FacilityArgs),
@@ -520,7 +521,8 @@ pub(crate) struct VerifyArgs {
     pub(crate) controller_rate: f64,
     /// JSON lines: one object per violation (leg, t, between_samples, constraint, value),
     /// then, always as the last line, the summary {"plan", "legs", "samples", "states",
-    /// "proved_states", "violations", "rate_hz", "ok", "first"} ("first": the first violation
+    /// "proved_states", "violations", "transfers", "rate_hz", "ok", "first"} ("transfers":
+    /// {"count", "states", "violations"}, the transfers' share; "first": the first violation
     /// or null). With --quiet only the summary.
     #[arg(long)]
     pub(crate) json: bool,
@@ -535,7 +537,8 @@ pub(crate) struct InspectArgs {
     /// The plan file.
     #[arg(value_name = "PLAN.mcap")]
     pub(crate) plan: PathBuf,
-    /// Print JSON instead of text.
+    /// Print JSON instead of text (with "transfers", one object per gap, and "goals", every
+    /// goal message in log order).
     #[arg(long)]
     pub(crate) json: bool,
 }

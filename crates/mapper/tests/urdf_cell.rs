@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// k's isometry (its own nalgebra version) as ours.
-fn ours(t: &k::Isometry3<f64>) -> Isometry3<f64> {
+pub(crate) fn ours(t: &k::Isometry3<f64>) -> Isometry3<f64> {
     let p = t.translation.vector;
     let q = t.rotation.quaternion();
     Isometry3::from_parts(

@@ -8,11 +8,13 @@
 
 use std::path::PathBuf;
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Vector3};
 use raffaello_mapper::facility::{Facility, Robot};
 use raffaello_mapper::plan;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+use crate::urdf_cell::ours;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -80,16 +82,6 @@ fn readme_table() -> Vec<Row> {
             }
         })
         .collect()
-}
-
-/// k's isometry (its own nalgebra version) as ours.
-fn ours(t: &k::Isometry3<f64>) -> Isometry3<f64> {
-    let p = t.translation.vector;
-    let q = t.rotation.quaternion();
-    Isometry3::from_parts(
-        Translation3::new(p.x, p.y, p.z),
-        UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.i, q.j, q.k)),
-    )
 }
 
 #[test]
