@@ -139,9 +139,14 @@ fn goal_joint_names_reach_every_goal_and_are_recorded() {
             };
             assert_eq!(g.trajectory.joint_names, want, "{shape}: {}", g.topic);
         }
-        // The joint states keep the plan's names.
         let v = run_in(d, &["verify", "named.mcap"], "");
         assert_eq!(v.code, 0, "{shape}: {}\n{}", v.stdout, v.stderr);
+        // Verified in a facility without the names, the goals are not what its controllers
+        // are called.
+        std::fs::write(d.join("plain.toml"), Facility::raffaello().to_toml()).unwrap();
+        let v = run_in(d, &["verify", "--facility", "plain.toml", "named.mcap"], "");
+        assert_eq!(v.code, 1, "{shape}: {}\n{}", v.stdout, v.stderr);
+        assert!(v.stdout.contains("goal_joint_names"), "{}", v.stdout);
     }
 }
 

@@ -27,6 +27,9 @@
 //! at the controller rate, with the mock-up face of the leg before up to the end of the
 //! face-swap hold and with that of the leg after from its start (a hemisphere change without a
 //! hold at rest is an issue). Their violations are [`VerifyReport::transfer_violations`].
+//!
+//! The goals' joint names recorded in the run record ([`GoalSettings::names`]) must be the
+//! facility's `goal_joint_names` (the decoder already holds every goal to the recorded names).
 
 use thiserror::Error;
 
@@ -119,6 +122,30 @@ pub fn verify_plan(
     rate_hz: f64,
 ) -> Result<VerifyReport, VerifyError> {
     let mut report = VerifyReport::default();
+    // The goals carry the joint names of the facility they are verified in.
+    for robot in Robot::BOTH {
+        let (want, got) = (
+            &facility.robots[robot].goal_joint_names,
+            &plan.record.goals.names[robot],
+        );
+        if want != got {
+            let say = |n: &Option<[String; 6]>| {
+                n.as_ref()
+                    .map_or_else(|| "the controller's".to_string(), |n| n.join(", "))
+            };
+            report.goal_issues.push(GoalIssue {
+                leg: plan.legs.first().map_or(0, |l| l.record.summary.id),
+                topic: String::new(),
+                what: format!(
+                    "GP12_{}'s goals carry the joint names {} but the facility's \
+                     goal_joint_names are {}",
+                    robot.number(),
+                    say(got),
+                    say(want)
+                ),
+            });
+        }
+    }
     for leg in &plan.legs {
         let id = leg.record.summary.id;
         let err = |error| VerifyError::Leg { leg: id, error };
