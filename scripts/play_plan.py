@@ -136,6 +136,16 @@ def plan_steps(goals: Iterable[Goal]) -> List[Step]:
     return steps
 
 
+def holds(steps: Sequence[Step]) -> Dict[int, float]:
+    """Step index -> seconds between the end of the step before it and its start: the
+    face-swap holds between two goals of a transfer (MotoROS2); the other steps join."""
+    return {
+        i: (steps[i].start_ns - steps[i - 1].end_ns) * 1e-9
+        for i in range(1, len(steps))
+        if steps[i].start_ns > steps[i - 1].end_ns
+    }
+
+
 def describe(i: int, n: int, step: Step) -> str:
     """One progress line for step ``i`` of ``n``."""
     g = step.goals[0]
@@ -174,11 +184,18 @@ def play(
     confirm=input,
 ) -> int:
     """Send ``steps[from_step:]`` in order; 0 when every goal succeeded, 1 at the first
-    failure (said on stderr)."""
-    import rclpy
-    from action_msgs.msg import GoalStatus
-    from control_msgs.action import FollowJointTrajectory
-    from rclpy.action import ActionClient
+    failure (said on stderr), 2 without ROS 2."""
+    try:
+        import rclpy
+        from action_msgs.msg import GoalStatus
+        from control_msgs.action import FollowJointTrajectory
+        from rclpy.action import ActionClient
+    except ImportError as e:
+        print(
+            f"error: {e}: source a ROS 2 setup with control_msgs (or use --dry-run)",
+            file=sys.stderr,
+        )
+        return 2
 
     rclpy.init()
     node = rclpy.create_node("raffaello_play_plan")
@@ -193,13 +210,13 @@ def play(
                 return 1
             clients[t] = c
         n = len(steps)
+        waits = holds(steps)
         for i in range(from_step, n):
             step = steps[i]
-            if i > 0 and step.start_ns > steps[i - 1].end_ns:
-                wait = (step.start_ns - steps[i - 1].end_ns) * 1e-9
+            if i in waits:
                 confirm(
-                    f"hold of {wait:.1f} s before step {i + 1} (swap the mock-up face now); "
-                    "press Enter to go on "
+                    f"hold of {waits[i]:.1f} s before step {i + 1} (swap the mock-up face "
+                    "now); press Enter to go on "
                 )
             print(describe(i, n, step), flush=True)
             sent = []
@@ -271,8 +288,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: --from-step {args.from_step}: the plan has {len(steps)} steps", file=sys.stderr)
         return 2
     if args.dry_run:
-        for i, s in enumerate(steps):
-            print(describe(i, len(steps), s))
+        waits = holds(steps)
+        try:
+            for i, s in enumerate(steps):
+                if i in waits:
+                    print(f"hold of {waits[i]:.1f} s (swap the mock-up face; the script waits)")
+                print(describe(i, len(steps), s))
+        except BrokenPipeError:
+            pass
         return 0
     return play(steps, actions, from_step=args.from_step - 1)
 

@@ -3,7 +3,8 @@
 `mcap-ros2-support` packages and the raffaello-map binary).
 
 The plans are written here by the binary (the first 1,000 samples of the embedded mission:
-three legs, two transfers) for three controller shapes; what the goals must be comes from
+three legs, two transfers, for three controller shapes; and the whole mission for MotoROS2,
+with its face swaps); what the goals must be comes from
 the Rust decoder, through `raffaello-map inspect --json` (its `goals` and `transfers`), not
 from the script. The binary is $RAFFAELLO_MAP_BIN, or target/release/raffaello-map of this
 checkout; with $RAFFAELLO_MAP_BIN set and missing, the tests fail instead of skipping.
@@ -37,6 +38,8 @@ SHAPES = [
     ("motoros2", ["--controller", "motoros2"]),
     ("combined", ["--controller", "motoros2", "--goals", "combined"]),
 ]
+# The whole embedded mission for MotoROS2 (a few seconds): face swaps, cut at their holds.
+WHOLE = ("whole-motoros2", ["--controller", "motoros2"])
 
 
 def run(args, cwd):
@@ -66,9 +69,10 @@ class Plans:
                         break
                 lines.append(line)
             Path(d, "short.csv").write_text("\n".join(lines) + "\n")
-            for name, flags in SHAPES:
+            for name, flags in SHAPES + [WHOLE]:
                 plan = str(Path(d, f"{name}.mcap"))
-                run(["map", "--csv", "short.csv", "--quiet", *flags, "--out", plan], d)
+                mission = [] if (name, flags) == WHOLE else ["--csv", "short.csv"]
+                run(["map", *mission, "--quiet", *flags, "--out", plan], d)
                 cls.plans[name] = (plan, json.loads(run(["inspect", "--json", plan], d)))
         return cls.plans
 
@@ -125,6 +129,22 @@ class ReadGoals(unittest.TestCase):
                         self.assertEqual(ga.points[-1].positions, gb.points[0].positions)
                         self.assertTrue(all(v == 0.0 for v in ga.points[-1].velocities))
                         self.assertTrue(all(v == 0.0 for v in gb.points[0].velocities))
+
+    def test_the_face_swap_holds_are_the_run_records(self):
+        plan, info = Plans.get()[WHOLE[0]]
+        steps = play_plan.plan_steps(play_plan.read_goals(plan))
+        want = [t["hold_s"] for t in info["transfers"] if t["hold_s"] > 0]
+        self.assertGreater(len(want), 0, "the embedded mission changes hemisphere")
+        got = play_plan.holds(steps)
+        self.assertEqual(len(got), len(want))
+        for (i, wait), hold in zip(sorted(got.items()), want):
+            self.assertEqual(steps[i].kind, "transfer")
+            self.assertEqual(steps[i - 1].kind, "transfer")
+            self.assertAlmostEqual(wait, hold, places=6)
+        legs = len(info["legs"])
+        self.assertEqual(
+            len(steps), legs + sum(t["goals"] for t in info["transfers"])
+        )
 
     def test_motoros2_goals_fit_its_point_limit_and_names(self):
         plan, info = Plans.get()["motoros2"]
