@@ -73,7 +73,8 @@ pub struct MapSettings {
     pub record_timings: bool,
     /// The hosting envelope computed before the solver ([`crate::envelope`]).
     pub envelope: EnvelopeSettings,
-    /// The controller the plan's goals are shaped for ([`crate::plan::goals`]).
+    /// The controller the plan's goals are shaped for ([`crate::plan::goals`]); its `names`
+    /// are the facility's `goal_joint_names` in the plan (set there by [`map`]).
     pub goals: GoalSettings,
 }
 

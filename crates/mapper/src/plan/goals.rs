@@ -121,9 +121,10 @@ pub struct GoalSettings {
     /// How they are cut.
     pub shape: GoalShape,
     /// Joint names per robot (S … T) that replace the controller's defaults in every goal,
-    /// `None` for a robot that keeps them: the facility's `goal_joint_names`
-    /// ([`GoalSettings::with_facility_names`]). Absent from the record when neither robot has
-    /// any.
+    /// `None` for a robot that keeps them: the facility's `goal_joint_names`, which
+    /// [`crate::run::map`] puts here ([`GoalSettings::with_facility_names`]) and
+    /// [`crate::verify::verify_plan`] holds the record to. Absent from the record when neither
+    /// robot has any.
     #[serde(default, skip_serializing_if = "no_names")]
     pub names: [Option<[String; 6]>; 2],
 }
@@ -212,13 +213,9 @@ impl GoalSettings {
     }
 
     /// The same settings with the facility's goal joint names (`goal_joint_names` of each
-    /// robot) where it states them; a robot without keeps its names here.
+    /// robot, `None` where it states none) in [`GoalSettings::names`].
     pub fn with_facility_names(mut self, facility: &crate::facility::Facility) -> Self {
-        for robot in Robot::BOTH {
-            if let Some(names) = &facility.robots[robot].goal_joint_names {
-                self.names[robot] = Some(names.clone());
-            }
-        }
+        self.names = facility.robots.clone().map(|r| r.goal_joint_names);
         self
     }
 
