@@ -6,8 +6,8 @@ The plans are written here by the binary (the first 1,000 samples of the embedde
 three legs, two transfers, for three controller shapes; and the whole mission for MotoROS2,
 with its face swaps); what the goals must be comes from
 the Rust decoder, through `raffaello-map inspect --json` (its `goals` and `transfers`), not
-from the script. The binary is $RAFFAELLO_MAP_BIN, or target/release/raffaello-map of this
-checkout; with $RAFFAELLO_MAP_BIN set and missing, the tests fail instead of skipping.
+from the script. The binary is $RAFFAELLO_MAP, or target/release/raffaello-map of this
+checkout; with $RAFFAELLO_MAP set and missing, the tests fail instead of skipping.
 
     python3 scripts/test_play_plan.py
 """
@@ -28,8 +28,8 @@ sys.path.insert(0, str(HERE))
 import play_plan  # noqa: E402  (after the path)
 
 ROOT = HERE.parent
-BIN = os.environ.get("RAFFAELLO_MAP_BIN") or str(ROOT / "target" / "release" / "raffaello-map")
-REQUIRED = "RAFFAELLO_MAP_BIN" in os.environ
+BIN = os.environ.get("RAFFAELLO_MAP") or str(ROOT / "target" / "release" / "raffaello-map")
+REQUIRED = "RAFFAELLO_MAP" in os.environ
 SAMPLES = 1000
 
 # (name, extra map flags)
