@@ -27,6 +27,9 @@
 //! at the controller rate, with the mock-up face of the leg before up to the end of the
 //! face-swap hold and with that of the leg after from its start (a hemisphere change without a
 //! hold at rest is an issue). Their violations are [`VerifyReport::transfer_violations`].
+//!
+//! The goals' joint names recorded in the run record ([`GoalSettings::names`]) must be the
+//! facility's `goal_joint_names` (the decoder already holds every goal to the recorded names).
 
 use thiserror::Error;
 
@@ -38,7 +41,7 @@ use crate::plan as goals_msg;
 use crate::plan::goals::{self, GoalSettings, GoalShape};
 use crate::plan::transfers::at_rest;
 use crate::plan::{Plan, ReadGoal, ReadLeg};
-use crate::session::ramp::hermite_end_accels;
+use crate::session::ramp::hermite_segment_peak;
 
 /// A violation in a plan leg.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +71,11 @@ pub struct VerifyReport {
     pub transfer_violations: Vec<PlanViolation>,
     /// Transfers checked.
     pub transfers: usize,
+    /// Of [`VerifyReport::states`], those of the transfers.
+    pub transfer_states: usize,
+    /// Of [`VerifyReport::goal_issues`], those of the transfers (their goals, joins, holds
+    /// and accelerations).
+    pub transfer_goal_issues: usize,
 }
 
 /// A goal that its controller would refuse, or that does not play the verified motion.
@@ -114,6 +122,30 @@ pub fn verify_plan(
     rate_hz: f64,
 ) -> Result<VerifyReport, VerifyError> {
     let mut report = VerifyReport::default();
+    // The goals carry the joint names of the facility they are verified in.
+    for robot in Robot::BOTH {
+        let (want, got) = (
+            &facility.robots[robot].goal_joint_names,
+            &plan.record.goals.names[robot],
+        );
+        if want != got {
+            let say = |n: &Option<[String; 6]>| {
+                n.as_ref()
+                    .map_or_else(|| "the controller's".to_string(), |n| n.join(", "))
+            };
+            report.goal_issues.push(GoalIssue {
+                leg: plan.legs.first().map_or(0, |l| l.record.summary.id),
+                topic: String::new(),
+                what: format!(
+                    "GP12_{}'s goals carry the joint names {} but the facility's \
+                     goal_joint_names are {}",
+                    robot.number(),
+                    say(got),
+                    say(want)
+                ),
+            });
+        }
+    }
     for leg in &plan.legs {
         let id = leg.record.summary.id;
         let err = |error| VerifyError::Leg { leg: id, error };
@@ -149,6 +181,7 @@ fn check_transfers(
     let settings = &plan.record.goals;
     let records = &plan.record.transfers;
     let mut issue = |leg: usize, topic: &str, what: String| {
+        report.transfer_goal_issues += 1;
         report.goal_issues.push(GoalIssue {
             leg,
             topic: topic.to_string(),
@@ -319,6 +352,7 @@ fn check_transfers(
             let c = Constraints::new(facility, h, CollisionModel::default()).map_err(err)?;
             let r = check_motion(&c, &part, rate_hz).map_err(err)?;
             report.states += r.states;
+            report.transfer_states += r.states;
             report.proved_states += r.proved_states;
             violations.extend(
                 r.violations
@@ -342,6 +376,7 @@ fn check_transfers(
         ));
     }
     report.transfer_violations.extend(violations);
+    report.transfer_goal_issues += issues.len();
     for (leg, topic, what) in issues {
         report.goal_issues.push(GoalIssue { leg, topic, what });
     }
@@ -499,31 +534,23 @@ pub fn check_goals(
 
 /// The first joint whose acceleration on the cubic Hermite segments through `ramp` exceeds
 /// `accel` (rad/s², per robot and joint), in words.
-#[allow(clippy::needless_range_loop)] // r and j index the states' arrays too
 fn accel_excess(ramp: &[TimedState], accel: &[[f64; 6]; 2]) -> Option<String> {
-    for w in ramp.windows(2) {
+    ramp.windows(2).find_map(|w| {
         let h = w[1].ns.saturating_sub(w[0].ns) as f64 * 1e-9;
-        for r in 0..2 {
-            for j in 0..6 {
-                let (a0, a1) = hermite_end_accels(
-                    w[0].q[r][j],
-                    w[0].qdot[r][j],
-                    w[1].q[r][j],
-                    w[1].qdot[r][j],
-                    h,
-                );
-                let a = a0.abs().max(a1.abs());
+        let peak = hermite_segment_peak(h, (&w[0].q, &w[0].qdot), (&w[1].q, &w[1].qdot));
+        (0..2)
+            .flat_map(|r| (0..6).map(move |j| (r, j)))
+            .find_map(|(r, j)| {
+                let a = peak[r][j];
                 // NaN counts as an excess.
-                if a.is_nan() || a > accel[r][j] {
-                    return Some(format!(
-                        "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
-                        w[0].t(),
-                        r + 1,
-                        accel[r][j]
-                    ));
-                }
-            }
-        }
-    }
-    None
+                (a.is_nan() || a > accel[r][j]).then(|| {
+                    format!(
+                    "ramp at {:.3} s: GP12_{} joint {j} accelerates at {a:.3e} rad/s², limit {}",
+                    w[0].t(),
+                    r + 1,
+                    accel[r][j]
+                )
+                })
+            })
+    })
 }
