@@ -1,11 +1,14 @@
 //! `raffaello-map report` / `map --report DIR`: SVG figures in the manner of the thesis'
-//! chapter 3, computed from a plan (joint angles with limits, reach margins, manipulability
-//! μ1..μ3, per-leg validation errors, a top view of the room with both EE paths, the
-//! cost/constraint landscape of one leg over (x₁, x₃) — see [`landscape`]), the coverage of the
-//! mission by the hosting envelope and the plan (a timeline and a range × phase-angle scatter,
-//! see [`coverage`] and [`coverage_svg`]) and an `index.html` linking them with the coverage
-//! counts and the per-leg table. The SVG is written directly (no fonts or system
-//! libraries needed).
+//! chapter 3, computed from a plan (joint angles with limits, joint speeds with limits, reach
+//! margins, manipulability μ1..μ3, per-leg validation errors, a top view of the room to scale
+//! with both EE paths, the cost/constraint landscape of one leg over (x₁, x₃) — see
+//! [`landscape`]), the coverage of the mission by the hosting envelope and the plan (a timeline
+//! and a range × phase-angle scatter, see [`coverage`] and [`coverage_svg`]) and an
+//! `index.html` linking them with the coverage counts and the per-leg table.
+//!
+//! The line and scatter figures are drawn with plotters' SVG backend ([`plot`]); the landscape
+//! and coverage figures are written by hand (see their modules for why). No font or system
+//! library is needed: the SVG holds `<text>`, laid out by whatever renders it.
 
 use crate::cli::ReportArgs;
 use crate::config::load_facility_into;
@@ -24,176 +27,22 @@ mod coverage;
 mod coverage_svg;
 mod landscape;
 mod landscape_svg;
+mod plot;
+
+use plot::{Axis, Marker, Panel, Series, Style};
+use plotters::style::RGBColor;
 
 pub(crate) use coverage::Coverage;
 
 pub(crate) use landscape::Request as LandscapeRequest;
 
-const W: f64 = 640.0;
-const H: f64 = 260.0;
-const COLORS: [&str; 6] = [
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-];
-
-struct Series<'a> {
-    name: &'a str,
-    color: &'a str,
-    dashed: bool,
-    points: Vec<(f64, f64)>,
-}
+/// The size of one panel of the multi-panel figures, px.
+const PANEL: (u32, u32) = (600, 260);
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
-}
-
-/// A line plot panel at (ox, oy) of size W×H.
-fn panel(
-    svg: &mut String,
-    ox: f64,
-    oy: f64,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series<'_>],
-) {
-    let (ml, mr, mt, mb) = (60.0, 10.0, 22.0, 36.0);
-    let pts = series
-        .iter()
-        .flat_map(|s| s.points.iter())
-        .filter(|p| p.0.is_finite() && p.1.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if !x0.is_finite() {
-        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
-    }
-    if x1 - x0 < 1e-12 {
-        x1 = x0 + 1.0;
-    }
-    if y1 - y0 < 1e-12 {
-        y0 -= 0.5;
-        y1 += 0.5;
-    }
-    let pad = 0.05 * (y1 - y0);
-    let (y0, y1) = (y0 - pad, y1 + pad);
-    let sx = |x: f64| ox + ml + (x - x0) / (x1 - x0) * (W - ml - mr);
-    let sy = |y: f64| oy + mt + (y1 - y) / (y1 - y0) * (H - mt - mb);
-    let _ = write!(
-        svg,
-        r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="white" stroke="#444"/>"##,
-        ox + ml,
-        oy + mt,
-        W - ml - mr,
-        H - mt - mb
-    );
-    let _ = write!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" font-size="13" text-anchor="middle">{}</text>"#,
-        ox + W / 2.0,
-        oy + 15.0,
-        esc(title)
-    );
-    let _ = write!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle">{}</text>"#,
-        ox + ml + (W - ml - mr) / 2.0,
-        oy + H - 4.0,
-        esc(xlabel)
-    );
-    let _ = write!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" font-size="11" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">{}</text>"#,
-        ox + 12.0,
-        oy + H / 2.0,
-        ox + 12.0,
-        oy + H / 2.0,
-        esc(ylabel)
-    );
-    for k in 0..=4 {
-        let fx = x0 + (x1 - x0) * k as f64 / 4.0;
-        let fy = y0 + (y1 - y0) * k as f64 / 4.0;
-        let _ = write!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="middle">{}</text>"#,
-            sx(fx),
-            oy + H - mb + 13.0,
-            fmt_num(fx)
-        );
-        let _ = write!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"#,
-            ox + ml - 4.0,
-            sy(fy) + 3.0,
-            fmt_num(fy)
-        );
-        let _ = write!(
-            svg,
-            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#ddd"/>"##,
-            ox + ml,
-            sy(fy),
-            ox + W - mr,
-            sy(fy)
-        );
-    }
-    for (i, s) in series.iter().enumerate() {
-        let mut d = String::new();
-        let mut pen = false;
-        for &(x, y) in &s.points {
-            if !(x.is_finite() && y.is_finite()) {
-                pen = false;
-                continue;
-            }
-            let _ = write!(
-                d,
-                "{}{:.1},{:.1} ",
-                if pen { "L" } else { "M" },
-                sx(x),
-                sy(y)
-            );
-            pen = true;
-        }
-        let _ = write!(
-            svg,
-            r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.2"{}/>"#,
-            s.color,
-            if s.dashed {
-                r#" stroke-dasharray="5,3""#
-            } else {
-                ""
-            }
-        );
-        if !s.name.is_empty() {
-            let _ = write!(
-                svg,
-                r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{}">{}</text>"#,
-                ox + ml + 6.0 + 90.0 * i as f64,
-                oy + mt + 12.0,
-                s.color,
-                esc(s.name)
-            );
-        }
-    }
-}
-
-fn fmt_num(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if v.abs() >= 1e4 || v.abs() < 1e-2 {
-        format!("{v:.1e}")
-    } else {
-        format!("{v:.2}")
-    }
 }
 
 fn svg_doc(w: f64, h: f64, body: &str) -> String {
@@ -207,9 +56,21 @@ fn svg_doc(w: f64, h: f64, body: &str) -> String {
 struct Derived {
     t: Vec<f64>,
     q: [Vec<[f64; 6]>; 2],
+    qdot: [Vec<[f64; 6]>; 2],
     reach: [Vec<f64>; 2],
     mu_lin: [Vec<[f64; 3]>; 2],
     ee_xy: [Vec<(f64, f64)>; 2],
+}
+
+impl Derived {
+    /// The plan's time span, s.
+    fn span(&self) -> [f64; 2] {
+        let finite = || self.t.iter().copied().filter(|t| t.is_finite());
+        [
+            finite().fold(f64::INFINITY, f64::min),
+            finite().fold(f64::NEG_INFINITY, f64::max),
+        ]
+    }
 }
 
 #[allow(clippy::needless_range_loop)] // r indexes several per-robot arrays
@@ -217,6 +78,7 @@ fn derive(p: &Plan, f: &Facility) -> Derived {
     let mut d = Derived {
         t: Vec::new(),
         q: [Vec::new(), Vec::new()],
+        qdot: [Vec::new(), Vec::new()],
         reach: [Vec::new(), Vec::new()],
         mu_lin: [Vec::new(), Vec::new()],
         ee_xy: [Vec::new(), Vec::new()],
@@ -228,6 +90,7 @@ fn derive(p: &Plan, f: &Facility) -> Derived {
             d.t.push(s.t());
             for r in 0..2 {
                 d.q[r].push(s.q[r]);
+                d.qdot[r].push(s.qdot[r]);
                 let (reach, xy) = match fk(&robots[r], &s.q[r]) {
                     Ok(out) => {
                         let m = ik(
@@ -253,6 +116,7 @@ fn derive(p: &Plan, f: &Facility) -> Derived {
         d.t.push(f64::NAN);
         for r in 0..2 {
             d.q[r].push([f64::NAN; 6]);
+            d.qdot[r].push([f64::NAN; 6]);
             d.reach[r].push(f64::NAN);
             d.ee_xy[r].push((f64::NAN, f64::NAN));
             d.mu_lin[r].push([f64::NAN; 3]);
@@ -261,215 +125,359 @@ fn derive(p: &Plan, f: &Facility) -> Derived {
     d
 }
 
-fn joints_figure(d: &Derived, f: &Facility, r: usize) -> String {
+/// `(t, v(sample))` for every sample of robot `r` (NaN between legs).
+fn over_time<T>(d: &Derived, rows: &[T], v: impl Fn(&T) -> f64) -> Vec<(f64, f64)> {
+    d.t.iter().zip(rows).map(|(&t, x)| (t, v(x))).collect()
+}
+
+/// Joint angles of robot `r`, one panel per axis, with the joint limits and the limits less
+/// the mapper's margin δ_θ.
+fn joints_figure(d: &Derived, f: &Facility, r: usize) -> anyhow::Result<String> {
     let lim = f.robots[r].limits();
-    let mut body = String::new();
-    for k in 0..6 {
-        let pts: Vec<(f64, f64)> =
-            d.t.iter()
-                .zip(&d.q[r])
-                .map(|(&t, q)| (t, q[k].to_degrees()))
-                .collect();
-        let (t0, t1) = (
-            d.t.iter().cloned().fold(f64::INFINITY, f64::min),
-            d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        );
-        let lo = lim.lower[k].to_degrees();
-        let hi = lim.upper[k].to_degrees();
-        let series = [
-            Series {
-                name: "θ",
-                color: COLORS[0],
-                dashed: false,
-                points: pts,
-            },
-            Series {
-                name: "limits",
-                color: "#d62728",
-                dashed: true,
-                points: vec![(t0, lo), (t1, lo)],
-            },
-            Series {
-                name: "",
-                color: "#d62728",
-                dashed: true,
-                points: vec![(t0, hi), (t1, hi)],
-            },
-        ];
-        let title = format!("GP12_{} θ{} ({})", r + 1, k + 1, gp12_kin::JOINT_NAMES[k]);
-        panel(
-            &mut body,
-            (k % 2) as f64 * W,
-            (k / 2) as f64 * H,
-            &title,
-            "plan time [s]",
-            "[deg]",
-            &series,
-        );
-    }
-    svg_doc(2.0 * W, 3.0 * H, &body)
-}
-
-fn reach_figure(d: &Derived, f: &Facility) -> String {
-    let mut body = String::new();
-    let series: Vec<Series<'_>> = (0..2)
-        .map(|r| Series {
-            name: if r == 0 { "GP12_1" } else { "GP12_2" },
-            color: COLORS[r],
-            dashed: false,
-            points: d.t.iter().zip(&d.reach[r]).map(|(&t, &m)| (t, m)).collect(),
+    let span = d.span();
+    let margin = f.margins.theta_deg;
+    let panels: Vec<Panel> = (0..6)
+        .map(|k| {
+            let (lo, hi) = (lim.lower[k].to_degrees(), lim.upper[k].to_degrees());
+            Panel {
+                title: format!(
+                    "GP12_{} axis {} ({}): joint angle",
+                    r + 1,
+                    k + 1,
+                    gp12_kin::JOINT_NAMES[k]
+                ),
+                x: Axis::linear("plan time [s]"),
+                y: Axis::linear("θ [deg]"),
+                series: vec![
+                    Series::level("limit", plot::LIMIT, lo, span).width(2),
+                    Series::level("", plot::LIMIT, hi, span).width(2),
+                    Series::level("limit − δθ", plot::MARGIN, lo + margin, span),
+                    Series::level("", plot::MARGIN, hi - margin, span),
+                    Series::new(
+                        "θ",
+                        plot::PALETTE[r],
+                        Style::Line,
+                        over_time(d, &d.q[r], |q| q[k].to_degrees()),
+                    )
+                    .width(2),
+                ],
+                legend: true,
+            }
         })
-        .chain(std::iter::once(Series {
-            name: "−δ_distance",
-            color: "#d62728",
-            dashed: true,
-            points: {
-                let t0 = d.t.iter().cloned().fold(f64::INFINITY, f64::min);
-                let t1 = d.t.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                vec![(t0, -f.margins.distance_m), (t1, -f.margins.distance_m)]
-            },
-        }))
         .collect();
-    panel(
-        &mut body,
-        0.0,
-        0.0,
-        "Reach margin (< 0 reachable)",
-        "plan time [s]",
-        "[m]",
-        &series,
-    );
-    svg_doc(W, H, &body)
+    plot::figure(&panels, 2, PANEL)
 }
 
-fn mu_figure(d: &Derived) -> String {
-    let mut body = String::new();
+/// Joint speeds |q̇| of both robots, one panel per axis (log scale), with the speed limit and
+/// the limit less the mapper's margin δ_θ̇.
+fn speeds_figure(d: &Derived, f: &Facility) -> anyhow::Result<String> {
+    let span = d.span();
+    let margin = f.margins.theta_dot_rad_s;
+    let panels: Vec<Panel> = (0..6)
+        .map(|k| {
+            let limit = f.robots[0].speed_rad_s[k].max(f.robots[1].speed_rad_s[k]);
+            // Down to the decade below the slowest 1 % of the samples (at most six decades
+            // below the limit); slower samples (a reversal, a robot at rest) sit on the axis.
+            let mut speeds: Vec<f64> = d
+                .qdot
+                .iter()
+                .flat_map(|q| q.iter().map(|q| q[k].abs().to_degrees()))
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .collect();
+            speeds.sort_by(f64::total_cmp);
+            let slow = speeds
+                .get(speeds.len() / 100)
+                .copied()
+                .unwrap_or(limit.to_degrees() * 1e-3);
+            let floor = 10f64
+                .powf(slow.log10().floor())
+                .max(10f64.powf(limit.to_degrees().log10().floor() - 6.0));
+            let mut series = Vec::new();
+            for r in 0..2 {
+                let lim = f.robots[r].speed_rad_s[k];
+                let name = |s: &str| {
+                    if f.robots[0].speed_rad_s[k] == f.robots[1].speed_rad_s[k] {
+                        if r == 0 {
+                            s.to_string()
+                        } else {
+                            String::new()
+                        }
+                    } else {
+                        format!("GP12_{} {s}", r + 1)
+                    }
+                };
+                series.push(
+                    Series::level(&name("limit"), plot::LIMIT, lim.to_degrees(), span).width(2),
+                );
+                series.push(Series::level(
+                    &name("limit − δθ̇"),
+                    plot::MARGIN,
+                    (lim - margin).max(0.0).to_degrees(),
+                    span,
+                ));
+            }
+            for r in 0..2 {
+                series.push(
+                    Series::new(
+                        &format!("GP12_{} |q̇|", r + 1),
+                        plot::PALETTE[r],
+                        Style::Line,
+                        over_time(d, &d.qdot[r], |q| q[k].abs().to_degrees().max(floor)),
+                    )
+                    .width(2),
+                );
+            }
+            Panel {
+                title: format!("Axis {} ({}): joint speed", k + 1, gp12_kin::JOINT_NAMES[k]),
+                x: Axis::linear("plan time [s]"),
+                y: Axis::log("|q̇| [deg/s]").range(floor, limit.to_degrees()),
+                series,
+                legend: true,
+            }
+        })
+        .collect();
+    plot::figure(&panels, 2, PANEL)
+}
+
+fn reach_figure(d: &Derived, f: &Facility) -> anyhow::Result<String> {
+    let span = d.span();
+    let mut series =
+        vec![Series::level("−δ_distance", plot::LIMIT, -f.margins.distance_m, span).width(2)];
     for r in 0..2 {
-        let series: Vec<Series<'_>> = (0..3)
-            .map(|k| Series {
-                name: ["μ1", "μ2", "μ3"][k],
-                color: COLORS[k],
-                dashed: false,
-                points: d
-                    .t
-                    .iter()
-                    .zip(&d.mu_lin[r])
-                    .map(|(&t, m)| (t, m[k]))
-                    .collect(),
-            })
-            .collect();
-        panel(
-            &mut body,
-            0.0,
-            r as f64 * H,
-            &format!("GP12_{}: manipulability of A_v", r + 1),
-            "plan time [s]",
-            "",
-            &series,
+        series.push(
+            Series::new(
+                &format!("GP12_{}", r + 1),
+                plot::PALETTE[r],
+                Style::Line,
+                over_time(d, &d.reach[r], |&m| m),
+            )
+            .width(2),
         );
     }
-    svg_doc(W, 2.0 * H, &body)
+    let panel = Panel {
+        title: "Reach margin (< 0: reachable; the mapper keeps it ≤ −δ_distance)".into(),
+        x: Axis::linear("plan time [s]"),
+        y: Axis::linear("reach margin [m]"),
+        series,
+        legend: true,
+    };
+    plot::figure(&[panel], 1, (760, 300))
 }
 
-fn validation_figure(p: &Plan) -> String {
-    type Pick = fn(&ValidationReport) -> f64;
-    let keys: [(Pick, &str); 6] = [
-        (|v| v.target_frame.position_abs_m, "ᵀr_C [m]"),
-        (|v| v.target_frame.velocity_abs_m_s, "ᵀv_C [m/s]"),
-        (|v| v.target_frame.camera_attitude_rad, "R_T/C [rad]"),
-        (|v| v.target_frame.sun_rad, "Sun [rad]"),
-        (|v| v.camera.max_px, "camera [px]"),
-        (|v| v.inertial_frame.position_abs_m, "ᴺr_C [m]"),
-    ];
-    let mut body = String::new();
-    let series: Vec<Series<'_>> = keys
-        .iter()
-        .enumerate()
-        .map(|(i, (k, name))| Series {
-            name,
-            color: COLORS[i],
-            dashed: false,
-            points: p
-                .legs
-                .iter()
-                .map(|l| {
-                    let v = l.validation.as_ref().map_or(f64::NAN, |v| k(&v.report));
-                    (l.record.summary.id as f64, v.max(1e-18).log10())
+fn mu_figure(d: &Derived) -> anyhow::Result<String> {
+    let panels: Vec<Panel> = (0..2)
+        .map(|r| Panel {
+            title: format!("GP12_{}: manipulability of A_v = J_v J_vᵀ", r + 1),
+            x: Axis::linear("plan time [s]"),
+            y: Axis::log("μ1, μ2 [–]; μ3 [m³]"),
+            series: (0..3)
+                .map(|k| {
+                    Series::new(
+                        ["μ1 = √(λmax/λmin)", "μ2 = λmax/λmin", "μ3 = √(λ1λ2λ3)"][k],
+                        plot::PALETTE[[0, 2, 5][k]],
+                        Style::Line,
+                        over_time(
+                            d,
+                            &d.mu_lin[r],
+                            |m| if m[k] > 0.0 { m[k] } else { f64::NAN },
+                        ),
+                    )
+                    .width(2)
                 })
                 .collect(),
+            legend: true,
         })
         .collect();
-    panel(
-        &mut body,
-        0.0,
-        0.0,
-        "Validation: largest error per leg (log10)",
-        "leg",
-        "log10(error)",
-        &series,
-    );
-    svg_doc(W, H, &body)
+    plot::figure(&panels, 1, (760, 280))
 }
 
-fn top_view(d: &Derived, f: &Facility) -> String {
+fn validation_figure(p: &Plan) -> anyhow::Result<String> {
+    type Pick = fn(&ValidationReport) -> f64;
+    let keys: [(Pick, &str, Marker); 6] = [
+        (
+            |v| v.target_frame.position_abs_m,
+            "ᵀr_C [m]",
+            Marker::Circle,
+        ),
+        (
+            |v| v.target_frame.velocity_abs_m_s,
+            "ᵀv_C [m/s]",
+            Marker::Triangle,
+        ),
+        (
+            |v| v.target_frame.camera_attitude_rad,
+            "R_T/C [rad]",
+            Marker::Cross,
+        ),
+        (
+            |v| v.target_frame.sun_rad,
+            "Sun direction [rad]",
+            Marker::Circle,
+        ),
+        (|v| v.camera.max_px, "camera [px]", Marker::Triangle),
+        (
+            |v| v.inertial_frame.position_abs_m,
+            "ᴺr_C [m]",
+            Marker::Cross,
+        ),
+    ];
+    let series = keys
+        .iter()
+        .enumerate()
+        .map(|(i, (k, name, m))| {
+            Series::new(
+                name,
+                plot::PALETTE[i],
+                Style::Marked(*m, 1),
+                p.legs
+                    .iter()
+                    .map(|l| {
+                        let v = l.validation.as_ref().map_or(f64::NAN, |v| k(&v.report));
+                        // A zero error has no place on a log axis: left out.
+                        (
+                            l.record.summary.id as f64,
+                            if v > 0.0 { v } else { f64::NAN },
+                        )
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+    let panel = Panel {
+        title: "Validation: largest error per leg".into(),
+        x: Axis::linear("leg").integer(),
+        y: Axis::log("largest error (unit per series)"),
+        series,
+        legend: true,
+    };
+    plot::figure(&[panel], 1, (760, 320))
+}
+
+/// The top view of the room, to scale: equal metres per pixel on x and y.
+const TOP_VIEW_PX_PER_M: f64 = 110.0;
+
+/// `p + s·dir` clipped to the box `[x0, x1] × [y0, y1]` (s ≥ 0, at most `len`).
+fn clip_ray(p: (f64, f64), dir: (f64, f64), len: f64, b: [f64; 4]) -> (f64, f64) {
+    let mut s = len;
+    for (pc, dc, lo, hi) in [(p.0, dir.0, b[0], b[1]), (p.1, dir.1, b[2], b[3])] {
+        if dc > 0.0 {
+            s = s.min((hi - pc) / dc);
+        } else if dc < 0.0 {
+            s = s.min((lo - pc) / dc);
+        }
+    }
+    let s = s.max(0.0);
+    (p.0 + s * dir.0, p.1 + s * dir.1)
+}
+
+fn top_view(d: &Derived, f: &Facility) -> anyhow::Result<String> {
     let r = &f.room;
+    // Half a metre around the walls, on whole decimetres.
+    let dm = |v: f64| (v * 10.0).round() / 10.0;
+    let xr = [
+        dm(r.east_x.min(r.west_x) - 0.3),
+        dm(r.east_x.max(r.west_x) + 0.3),
+    ];
+    let yr = [
+        dm(r.north_y.min(r.south_y) - 0.3),
+        dm(r.north_y.max(r.south_y) + 0.3),
+    ];
+    let lamp = f.lamp.position();
+    let beam = f.lamp.beam().into_inner();
+    let b = (beam.x, beam.y);
+    let norm = (b.0 * b.0 + b.1 * b.1).sqrt();
+    let beam_end = if norm > 1e-9 {
+        clip_ray(
+            (lamp.x, lamp.y),
+            (b.0 / norm, b.1 / norm),
+            f.target_range.max_distance_m * norm,
+            [
+                r.east_x.min(r.west_x),
+                r.east_x.max(r.west_x),
+                r.north_y.min(r.south_y),
+                r.north_y.max(r.south_y),
+            ],
+        )
+    } else {
+        (lamp.x, lamp.y)
+    };
+    let base = |k: usize| {
+        let t = f.robots[k].t_g_b().translation;
+        vec![(t.x, t.y)]
+    };
+    // About 60 markers per path.
+    let every = (d.ee_xy[0].len() / 60).max(1);
     let series = vec![
-        Series {
-            name: "room",
-            color: "#444",
-            dashed: false,
-            points: vec![
+        Series::new(
+            "room walls",
+            plot::SCENERY,
+            Style::Line,
+            vec![
                 (r.east_x, r.north_y),
                 (r.west_x, r.north_y),
                 (r.west_x, r.south_y),
                 (r.east_x, r.south_y),
                 (r.east_x, r.north_y),
             ],
-        },
-        Series {
-            name: "GP12_1 EE",
-            color: COLORS[0],
-            dashed: false,
-            points: d.ee_xy[0].clone(),
-        },
-        Series {
-            name: "GP12_2 EE",
-            color: COLORS[1],
-            dashed: false,
-            points: d.ee_xy[1].clone(),
-        },
-        Series {
-            name: "lamp beam",
-            color: "#e6b800",
-            dashed: true,
-            points: {
-                let p = f.lamp.position();
-                let e = p + f.lamp.beam().into_inner() * f.target_range.max_distance_m;
-                vec![(p.x, p.y), (e.x, e.y)]
-            },
-        },
-        Series {
-            name: "bases",
-            color: "#000",
-            dashed: false,
-            points: {
-                let a = f.robots[0].t_g_b().translation;
-                let b = f.robots[1].t_g_b().translation;
-                vec![(a.x, a.y), (b.x, b.y)]
-            },
-        },
+        )
+        .width(2),
+        // The beam first: the paths are drawn over it.
+        Series::new(
+            "lamp beam (axis)",
+            RGBColor(0xf4, 0xdc, 0x8c),
+            Style::Line,
+            vec![(lamp.x, lamp.y), beam_end],
+        )
+        .width(9),
+        Series::new(
+            "lamp",
+            RGBColor(0xcc, 0x99, 0x00),
+            Style::Points(Marker::Circle, 1),
+            vec![(lamp.x, lamp.y)],
+        )
+        .width(3),
+        Series::new(
+            "GP12_1 EE (camera)",
+            plot::PALETTE[0],
+            Style::Marked(Marker::Circle, every),
+            d.ee_xy[0].clone(),
+        )
+        .width(2),
+        Series::new(
+            "GP12_2 EE (mock-up)",
+            plot::PALETTE[1],
+            Style::Marked(Marker::Triangle, every),
+            d.ee_xy[1].clone(),
+        )
+        .width(2),
+        Series::new(
+            "GP12_1 base",
+            plot::PALETTE[0],
+            Style::Points(Marker::Cross, 1),
+            base(0),
+        )
+        .width(3),
+        Series::new(
+            "GP12_2 base",
+            plot::PALETTE[1],
+            Style::Points(Marker::Cross, 1),
+            base(1),
+        )
+        .width(3),
     ];
-    let mut body = String::new();
-    panel(
-        &mut body,
-        0.0,
-        0.0,
-        "Top view of the room ({G}): EE paths",
-        "x [m]",
-        "y [m]",
-        &series,
+    let panel = Panel {
+        title: "Top view of the room ({G}, to scale): EE paths".into(),
+        x: Axis::linear("x [m] (west +)").range(xr[0], xr[1]),
+        y: Axis::linear("y [m] (south +)").range(yr[0], yr[1]),
+        series,
+        legend: true,
+    };
+    let plot_px = (
+        ((xr[1] - xr[0]) * TOP_VIEW_PX_PER_M).round() as u32,
+        ((yr[1] - yr[0]) * TOP_VIEW_PX_PER_M).round() as u32,
     );
-    svg_doc(W, H, &body)
+    let size = plot::panel_size_for_plot(&panel, plot_px);
+    plot::figure(&[panel], 1, size)
 }
 
 /// The landscape figure's outcome: computed, or why not.
@@ -582,28 +590,33 @@ pub(crate) fn write_plan_report(
         (
             "joints_gp12_1.svg",
             "GP12_1 joint angles with limits".to_string(),
-            joints_figure(&d, f, 0),
+            joints_figure(&d, f, 0)?,
         ),
         (
             "joints_gp12_2.svg",
             "GP12_2 joint angles with limits".into(),
-            joints_figure(&d, f, 1),
+            joints_figure(&d, f, 1)?,
         ),
-        ("reach.svg", "Reach margins".into(), reach_figure(&d, f)),
+        (
+            "joint_speeds.svg",
+            "Joint speeds |q̇| of both robots with their limits".into(),
+            speeds_figure(&d, f)?,
+        ),
+        ("reach.svg", "Reach margins".into(), reach_figure(&d, f)?),
         (
             "manipulability.svg",
             "Manipulability μ1..μ3".into(),
-            mu_figure(&d),
+            mu_figure(&d)?,
         ),
         (
             "validation.svg",
             "Validation errors per leg".into(),
-            validation_figure(p),
+            validation_figure(p)?,
         ),
         (
             "top_view.svg",
             "Top view with EE paths".into(),
-            top_view(&d, f),
+            top_view(&d, f)?,
         ),
     ];
     figures.extend(coverage_svgs);

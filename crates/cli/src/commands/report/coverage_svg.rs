@@ -16,6 +16,11 @@
 //! palette follows Paul Tol's colour-blind-safe schemes, and the scatter's classes differ by
 //! marker shape too.
 //!
+//! Written by hand, not with plotters: each band and marker group carries its class and
+//! sample count as data attributes (below), which plotters' SVG backend cannot attach, and
+//! the timeline's per-pixel binning needs the pixel grid. The axes follow the report's rule
+//! (1-2-5 × 10ᵏ ticks, legend outside the plot area, units in the axis labels).
+//!
 //! Machine-readable hooks for tests and scripts: the plot area is `<rect id="plot-area">` with
 //! `data-x-min/max`, `data-y-min/max` (in the axis units); the legend is `<g id="legend">` of
 //! `<g class="legend-entry" data-class data-count>`; the timeline's bands are the `<rect>`s of

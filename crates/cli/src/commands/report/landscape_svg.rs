@@ -3,6 +3,11 @@
 //! `max g = 0` contour by marching squares (periodic in x₁), the optimum and initial-guess
 //! markers, axes with ticks, a colour bar, a legend and a title naming the leg.
 //!
+//! Written by hand, not with plotters: plotters has no colour bar, no hatch pattern fill and
+//! no contouring, and the figure's hooks below (data attributes on the plot area and the
+//! markers) cannot be attached to the elements its SVG backend writes. Its ticks follow the
+//! report's rule: 1-2-5 × 10ᵏ steps ([`nice_ticks`]; x₁ in multiples of π/2).
+//!
 //! Machine-readable hooks for tests and scripts: the plot area is `<rect id="plot-area">` with
 //! `data-x1-min/max`, `data-x3-min/max`; the optimum is `<g id="optimum" data-x1 data-x3>`
 //! whose `<circle>` sits at its pixel position; initial guesses are `<g id="initial-guess-K">`.
@@ -62,7 +67,7 @@ fn viridis(t: f64) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
 
-/// About `target` round ticks in [lo, hi].
+/// About `target` round ticks in [lo, hi]: steps of 1, 2 or 5 × 10ᵏ.
 pub(super) fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {
@@ -70,7 +75,7 @@ pub(super) fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     }
     let raw = span / target.max(1) as f64;
     let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+    let step = [1.0, 2.0, 5.0, 10.0]
         .iter()
         .map(|m| m * mag)
         .find(|s| *s >= raw)
@@ -552,22 +557,33 @@ fn colour_bar(s: &mut String, scale: &ColourScale) {
             TOP - 6.0
         );
     } else {
-        for k in 0..=4 {
-            let v = cmin + (cmax - cmin) * k as f64 / 4.0;
-            let y = TOP + PH - PH * k as f64 / 4.0;
-            let label = if k == 4 && truncated {
-                format!("≥ {}", fmt_cost(v))
-            } else {
-                fmt_cost(v)
-            };
+        // Round ticks (1-2-5 steps) inside the bar's range, right-aligned in one column;
+        // costs above the top colour are said above the bar.
+        let ticks = nice_ticks(cmin, cmax, 5);
+        let step = match ticks.as_slice() {
+            [a, b, ..] => b - a,
+            _ => (cmax - cmin).abs().max(f64::MIN_POSITIVE),
+        };
+        let span = (cmax - cmin).max(f64::MIN_POSITIVE);
+        for v in ticks {
+            let y = TOP + PH - PH * (v - cmin) / span;
             let _ = write!(
                 s,
-                r##"<line x1="{:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#222"/><text x="{:.1}" y="{:.1}" font-size="10">{}</text>"##,
+                r##"<line x1="{:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#222"/><text x="{:.1}" y="{:.1}" font-size="10" text-anchor="end">{}</text>"##,
                 BAR_X + BAR_W,
                 BAR_X + BAR_W + 4.0,
-                BAR_X + BAR_W + 6.0,
+                BAR_X + BAR_W + 46.0,
                 y + 3.5,
-                esc(&label)
+                esc(&super::plot::tick_label(v, step))
+            );
+        }
+        if truncated {
+            let _ = write!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" font-size="10">top colour: f ≥ {}</text>"#,
+                BAR_X - 20.0,
+                TOP - 6.0,
+                esc(&fmt_cost(cmax))
             );
         }
     }
