@@ -18,7 +18,7 @@ fn assert_mapped(r: &crate::util::Run) {
 }
 
 /// The default run, done once and shared: (dir, plan bytes, stdout).
-fn default_run() -> &'static (tempfile::TempDir, Vec<u8>, String) {
+pub(crate) fn default_run() -> &'static (tempfile::TempDir, Vec<u8>, String) {
     static RUN: OnceLock<(tempfile::TempDir, Vec<u8>, String)> = OnceLock::new();
     RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();

@@ -541,3 +541,408 @@ fn coverage_figures_are_left_out_with_a_reason_away_from_the_inputs() {
     assert!(html.contains("Coverage figures not drawn: "), "{html}");
     assert!(html.contains("short.csv"), "{html}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Every figure, rendered and measured: usvg lays out its text with a vendored font (DejaVu
+// Sans, tests/data/fonts), so the boxes below are those a renderer draws.
+
+/// The figures every report writes (the coverage and landscape figures when their inputs
+/// are at hand, as for the default plan).
+const FIGURES: [&str; 11] = [
+    "joints_gp12_1.svg",
+    "joints_gp12_2.svg",
+    "joint_speeds.svg",
+    "reach.svg",
+    "manipulability.svg",
+    "validation.svg",
+    "top_view.svg",
+    "coverage_timeline.svg",
+    "coverage_scatter.svg",
+    "landscape.svg",
+    "landscape_zoom.svg",
+];
+
+/// usvg's options with the vendored font as every generic family.
+fn svg_options() -> &'static usvg::Options<'static> {
+    static O: OnceLock<usvg::Options<'static>> = OnceLock::new();
+    O.get_or_init(|| {
+        let mut o = usvg::Options::default();
+        let db = o.fontdb_mut();
+        db.load_font_data(
+            std::fs::read(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fonts/DejaVuSans.ttf"),
+            )
+            .unwrap(),
+        );
+        db.set_sans_serif_family("DejaVu Sans");
+        db.set_serif_family("DejaVu Sans");
+        db.set_monospace_family("DejaVu Sans");
+        o.font_family = "DejaVu Sans".into();
+        o
+    })
+}
+
+/// An axis-aligned box `[x0, y0, x1, y1]` in canvas pixels.
+type Box2 = [f64; 4];
+
+fn box_of(r: usvg::Rect) -> Box2 {
+    [
+        r.left() as f64,
+        r.top() as f64,
+        r.right() as f64,
+        r.bottom() as f64,
+    ]
+}
+
+/// `a` and `b` overlap by more than `tol` px in both directions.
+fn overlap(a: Box2, b: Box2, tol: f64) -> bool {
+    a[0] < b[2] - tol && b[0] < a[2] - tol && a[1] < b[3] - tol && b[1] < a[3] - tol
+}
+
+fn inside(a: Box2, outer: Box2, tol: f64) -> bool {
+    a[0] >= outer[0] - tol
+        && a[1] >= outer[1] - tol
+        && a[2] <= outer[2] + tol
+        && a[3] <= outer[3] + tol
+}
+
+/// A legend: its box, its background's box if it is boxed, its texts with their boxes.
+type Legend = (Box2, Option<Box2>, Vec<(String, Box2)>);
+
+/// A figure as laid out: canvas size, every text with its box, the plot areas
+/// (`id="plot-area…"`) and legends (`id="legend…"`: its box, its background's box if it is
+/// boxed, its texts).
+#[derive(Default)]
+struct Layout {
+    size: (f64, f64),
+    texts: Vec<(String, Box2)>,
+    plot_areas: Vec<Box2>,
+    legends: Vec<Legend>,
+}
+
+fn collect(g: &usvg::Group, texts: &mut Vec<(String, Box2)>, l: &mut Layout) {
+    for n in g.children() {
+        match n {
+            usvg::Node::Text(t) => {
+                let s: String = t.chunks().iter().map(|c| c.text()).collect();
+                texts.push((s.trim().to_string(), box_of(t.abs_bounding_box())));
+            }
+            usvg::Node::Path(p) if p.id().starts_with("plot-area") => {
+                l.plot_areas.push(box_of(p.abs_bounding_box().unwrap()));
+            }
+            usvg::Node::Group(c) if c.id().starts_with("legend") => {
+                let mut own = Vec::new();
+                collect(c, &mut own, l);
+                // The report's boxed legends (`legend-N`): their first shape is the box.
+                let background = c.children().iter().find_map(|n| match n {
+                    usvg::Node::Path(p) if c.id().starts_with("legend-") => {
+                        p.abs_bounding_box().map(box_of)
+                    }
+                    _ => None,
+                });
+                let whole = box_of(c.abs_bounding_box().unwrap());
+                texts.extend(own.iter().cloned());
+                l.legends.push((whole, background, own));
+            }
+            usvg::Node::Group(c) => collect(c, texts, l),
+            _ => {}
+        }
+    }
+}
+
+fn layout(file: &Path) -> Layout {
+    let text = std::fs::read_to_string(file).unwrap();
+    roxmltree::Document::parse(&text)
+        .unwrap_or_else(|e| panic!("{} is not well-formed XML: {e}", file.display()));
+    let tree = usvg::Tree::from_str(&text, svg_options())
+        .unwrap_or_else(|e| panic!("usvg cannot parse {}: {e}", file.display()));
+    let mut l = Layout {
+        size: (tree.size().width() as f64, tree.size().height() as f64),
+        ..Layout::default()
+    };
+    let mut texts = Vec::new();
+    collect(tree.root(), &mut texts, &mut l);
+    l.texts = texts;
+    l
+}
+
+/// A tick label's value: a number (typographic minus allowed, `1e−6` too), or a multiple of
+/// π (`π/2`, `3π/2`, `2π`: the landscape's x₁ axis) in units of π; `None` for any other text.
+fn tick_value(s: &str) -> Option<f64> {
+    let s = s.replace('−', "-");
+    match s.split_once('π') {
+        Some((k, den)) => {
+            let k = match k {
+                "" => 1.0,
+                "-" => -1.0,
+                k => k.parse::<f64>().ok()?,
+            };
+            let den = match den {
+                "" => 1.0,
+                d => d.strip_prefix('/')?.parse::<f64>().ok()?,
+            };
+            Some(k / den)
+        }
+        None => s.parse::<f64>().ok(),
+    }
+}
+
+/// Is `step` 1, 2 or 5 × 10ᵏ?
+fn is_125(step: f64) -> bool {
+    let k = step.log10().floor();
+    let m = step / 10f64.powf(k);
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|c| (m - c).abs() < 1e-6 * c)
+}
+
+/// One axis' tick labels: (pixel position along the axis, value) sorted by position.
+type Ticks = Vec<(f64, f64)>;
+
+/// Split `labels` (sorted by position) into runs that grow along the axis (`rising`: values
+/// increase with the position, as on an x axis; else they decrease, as on a y axis, whose
+/// pixels grow downwards) and are equally spaced on the page and in value (a linear axis) or
+/// in log value (a log axis). Neighbouring panels' axes end up in separate runs.
+fn progressions(labels: &[(f64, f64)], rising: bool) -> Vec<Ticks> {
+    let mut out: Vec<Ticks> = Vec::new();
+    let mut cur: Ticks = Vec::new();
+    let fits = |cur: &Ticks, next: (f64, f64)| {
+        let n = cur.len();
+        if n == 0 {
+            return true;
+        }
+        let last = cur[n - 1];
+        let grows = if rising {
+            next.1 > last.1
+        } else {
+            next.1 < last.1
+        };
+        // Ticks of one axis are 5 to 250 px apart; farther apart is another panel's.
+        if !grows || !(5.0..250.0).contains(&(next.0 - last.0)) {
+            return false;
+        }
+        if n < 2 {
+            return true;
+        }
+        let (a, b) = (cur[n - 2], cur[n - 1]);
+        let dp = (b.0 - a.0, next.0 - b.0);
+        if (dp.0 - dp.1).abs() > 2.0 {
+            return false;
+        }
+        let lin = ((next.1 - b.1) - (b.1 - a.1)).abs() <= 1e-6 * (b.1 - a.1).abs();
+        let log = a.1 > 0.0 && (next.1 / b.1 - b.1 / a.1).abs() < 1e-6 * (b.1 / a.1);
+        lin || log
+    };
+    for &l in labels {
+        if fits(&cur, l) {
+            cur.push(l);
+        } else {
+            out.push(std::mem::take(&mut cur));
+            cur.push(l);
+        }
+    }
+    out.push(cur);
+    out.into_iter().filter(|t| t.len() >= 2).collect()
+}
+
+/// The tick progressions of a figure: x axes (rows of numbers at one height) and y axes
+/// (columns of numbers right-aligned at one x).
+fn tick_axes(l: &Layout) -> (Vec<Ticks>, Vec<Ticks>) {
+    let numbers: Vec<(f64, Box2)> = l
+        .texts
+        .iter()
+        .filter_map(|(s, b)| tick_value(s).map(|v| (v, *b)))
+        .collect();
+    let group = |key: &dyn Fn(&Box2) -> f64, pos: &dyn Fn(&Box2) -> f64, rising: bool| {
+        let mut keys: Vec<f64> = Vec::new();
+        for (_, b) in &numbers {
+            if !keys.iter().any(|k| (k - key(b)).abs() < 2.0) {
+                keys.push(key(b));
+            }
+        }
+        keys.iter()
+            .flat_map(|k| {
+                let mut row: Vec<(f64, f64)> = numbers
+                    .iter()
+                    .filter(|(_, b)| (key(b) - k).abs() < 2.0)
+                    .map(|(v, b)| (pos(b), *v))
+                    .collect();
+                row.sort_by(|a, b| a.0.total_cmp(&b.0));
+                progressions(&row, rising)
+            })
+            .collect::<Vec<_>>()
+    };
+    let centre_y = |b: &Box2| (b[1] + b[3]) / 2.0;
+    let centre_x = |b: &Box2| (b[0] + b[2]) / 2.0;
+    let right = |b: &Box2| b[2];
+    (
+        group(&centre_y, &centre_x, true),
+        group(&right, &centre_y, false),
+    )
+}
+
+/// Every tick progression steps by 1, 2 or 5 × 10ᵏ (its labels multiples of the step), or by
+/// decades.
+fn check_round(name: &str, axes: &[Ticks]) {
+    for t in axes {
+        let (a, b) = (t[0].1, t[1].1);
+        let step = (b - a).abs();
+        // A log axis: every label a power of ten, one or more decades apart.
+        let ratio = (b / a).log10().abs();
+        let decades = a > 0.0
+            && ratio > 0.5
+            && (ratio - ratio.round()).abs() < 1e-9
+            && t.iter()
+                .all(|(_, v)| (v.log10() - v.log10().round()).abs() < 1e-9);
+        // The coverage timeline's hours step like a clock (3, 6, 12, 24 h), the scatter's
+        // phase angle (0° to 180°) by 30°.
+        let clock = (name == "coverage_timeline.svg" && [3.0, 6.0, 12.0, 24.0].contains(&step))
+            || (name == "coverage_scatter.svg" && step == 30.0);
+        let round = (is_125(step) || clock)
+            && t.iter()
+                .all(|(_, v)| ((v / step) - (v / step).round()).abs() < 1e-6);
+        assert!(
+            decades || round,
+            "{name}: tick labels {:?} are not round (step {step})",
+            t.iter().map(|p| p.1).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// Pixels per axis unit of a progression (positions grow to the right and downwards).
+fn px_per_unit(t: &Ticks) -> f64 {
+    let (a, b) = (t[0], t[t.len() - 1]);
+    ((b.0 - a.0) / (b.1 - a.1)).abs()
+}
+
+/// The measured checks of one figure (`all_axes`: its axes have two ticks or more); returns
+/// its layout.
+fn check_rendered(file: &Path, all_axes: bool) -> Layout {
+    let name = file.file_name().unwrap().to_string_lossy().into_owned();
+    let l = layout(file);
+    let (w, h) = l.size;
+    assert!(w > 100.0 && h > 100.0, "{name}: {w}×{h}");
+    let canvas = [0.0, 0.0, w, h];
+    assert!(!l.texts.is_empty(), "{name} has no text");
+    for (s, b) in &l.texts {
+        if s.is_empty() {
+            continue;
+        }
+        assert!(
+            b[2] > b[0],
+            "{name}: {s:?} has no glyph box (font not found?)"
+        );
+        assert!(
+            inside(*b, canvas, 0.5),
+            "{name}: {s:?} at {b:?} leaves the {w}×{h} canvas"
+        );
+    }
+    assert!(!l.plot_areas.is_empty(), "{name} has no plot area");
+    for (whole, background, texts) in &l.legends {
+        assert!(
+            inside(*whole, canvas, 0.5),
+            "{name}: legend {whole:?} leaves the canvas"
+        );
+        for p in &l.plot_areas {
+            assert!(
+                !overlap(*whole, *p, 0.5),
+                "{name}: legend {whole:?} overlaps the plot area {p:?}"
+            );
+        }
+        let Some(background) = background else {
+            continue;
+        };
+        for (s, b) in texts {
+            assert!(
+                inside(*b, *background, 0.5),
+                "{name}: legend text {s:?} at {b:?} leaves its box {background:?}"
+            );
+        }
+    }
+    let (x, y) = tick_axes(&l);
+    // Every figure has an x axis; all but the coverage timeline (a band) a y axis (with two
+    // ticks at least: not so for a one-leg plan's validation figure).
+    if all_axes {
+        assert!(!x.is_empty(), "{name}: no x tick labels found");
+        assert!(
+            !y.is_empty() || name == "coverage_timeline.svg",
+            "{name}: no y tick labels found"
+        );
+    }
+    check_round(&name, &x);
+    check_round(&name, &y);
+    l
+}
+
+/// The default plan (the map run of `cli_map`), its report written once.
+fn default_report() -> &'static std::path::PathBuf {
+    static R: OnceLock<std::path::PathBuf> = OnceLock::new();
+    R.get_or_init(|| {
+        let (dir, _, _) = crate::cli_map::default_run();
+        let out = dir.path().join("figures");
+        let r = run_in(
+            dir.path(),
+            &[
+                "report",
+                "--plan",
+                "raffaello-plan.mcap",
+                "--out",
+                "figures",
+                "--quiet",
+            ],
+            "",
+        );
+        assert_eq!(r.code, 0, "{}\n{}", r.stdout, r.stderr);
+        out
+    })
+}
+
+#[test]
+fn every_figure_renders_with_its_text_on_the_canvas_round_ticks_and_legends_aside() {
+    let rep = default_report();
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    for name in FIGURES {
+        assert!(
+            html.contains(&format!("<img src=\"{name}\"")),
+            "{name} not in index.html"
+        );
+        let l = check_rendered(&rep.join(name), true);
+        let plotted = !name.starts_with("coverage") && !name.starts_with("landscape");
+        if plotted {
+            assert!(!l.legends.is_empty(), "{name} has no legend");
+        }
+    }
+    // The per-joint figures have six panels, each with its axes and legend.
+    for name in ["joints_gp12_1.svg", "joints_gp12_2.svg", "joint_speeds.svg"] {
+        let l = layout(&rep.join(name));
+        assert_eq!(l.plot_areas.len(), 6, "{name}");
+        assert_eq!(l.legends.len(), 6, "{name}");
+        let (x, y) = tick_axes(&l);
+        assert!(
+            x.len() >= 6 && y.len() >= 6,
+            "{name}: {} x, {} y axes",
+            x.len(),
+            y.len()
+        );
+    }
+    // The short mission's report too.
+    let (dir, _) = fixture();
+    for name in FIGURES {
+        check_rendered(&dir.path().join("rep").join(name), false);
+    }
+}
+
+#[test]
+fn top_view_is_to_scale() {
+    let l = layout(&default_report().join("top_view.svg"));
+    let (x, y) = tick_axes(&l);
+    assert_eq!((x.len(), y.len()), (1, 1), "one x and one y axis");
+    let (sx, sy) = (px_per_unit(&x[0]), px_per_unit(&y[0]));
+    assert!(
+        (sx / sy - 1.0).abs() < 0.01,
+        "x {sx:.2} px/m, y {sy:.2} px/m"
+    );
+    // The room (4.9 m × 3.2 m) fits with its walls: a plot area at least that large.
+    let p = l.plot_areas[0];
+    assert!(p[2] - p[0] > 4.9 * sx && p[3] - p[1] > 3.2 * sy, "{p:?}");
+}
