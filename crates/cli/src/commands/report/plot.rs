@@ -9,7 +9,8 @@
 //! `<g id="legend-N">` its legend (a white box with a grey border, first child `<rect>`). The
 //! legend always sits right of the plot area, outside it, so it never covers data or a limit
 //! line. Ranges are widened to whole ticks on y (a linear y axis starts and ends on a tick),
-//! x keeps the data's range; lines break at non-finite points.
+//! x keeps the data's range; a range that starts just above zero starts at zero; a fixed
+//! range (the top view's) is kept as given. Lines break at non-finite points.
 
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
@@ -617,4 +618,98 @@ pub(super) fn document(w: u32, h: u32, body: &str) -> String {
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif"><rect width="{w}" height="{h}" fill="white"/>{body}</svg>
 "#
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `m × 10ᵏ` with m in {1, 2, 5}.
+    fn is_125(step: f64) -> bool {
+        let m = step / 10f64.powf(step.log10().floor());
+        [1.0, 2.0, 5.0].iter().any(|c| (m - c).abs() < 1e-9)
+    }
+
+    #[test]
+    fn steps_are_1_2_5_and_near_the_target() {
+        for k in -60..=60 {
+            let span = 1.37f64.powi(k);
+            for target in 3..=10 {
+                let s = nice_step(span, target, false);
+                assert!(is_125(s), "{span} / {target}: {s}");
+                let n = span / s;
+                // Never more intervals than asked; at most 5× fewer (a step just above a
+                // 1-2-5 value jumps to the next).
+                assert!(
+                    n <= target as f64 * (1.0 + 1e-9) && n >= target as f64 / 5.0 - 1e-9,
+                    "{span} / {target}: {n} intervals"
+                );
+            }
+        }
+        assert_eq!(nice_step(3.0, 10, true), 1.0);
+    }
+
+    #[test]
+    fn tick_labels_have_the_decimals_of_their_step() {
+        assert_eq!(tick_label(0.30000000000000004, 0.1), "0.3");
+        assert_eq!(tick_label(-0.5, 0.5), "−0.5");
+        assert_eq!(tick_label(-1e-17, 0.5), "0.0");
+        assert_eq!(tick_label(2000.0, 500.0), "2000");
+        assert_eq!(tick_label(-150.0, 50.0), "−150");
+        assert_eq!(tick_label(0.05, 0.05), "0.05");
+        assert_eq!(decade_label(1e-4), "1e−4");
+        assert_eq!(decade_label(0.001), "0.001");
+        assert_eq!(decade_label(1000.0), "1000");
+        assert_eq!(decade_label(1e6), "1e6");
+    }
+
+    #[test]
+    fn ranges_round_out_to_ticks_and_fixed_ranges_stay() {
+        let r = resolve(&Axis::linear("y"), Some([-187.0, 187.0]), true, 5);
+        assert_eq!((r.lo, r.hi, r.step), (-200.0, 200.0, 100.0));
+        assert_eq!(r.ticks, 5);
+        // Near zero: from zero.
+        let r = resolve(&Axis::linear("t"), Some([20.0, 2812.8]), false, 6);
+        assert_eq!((r.lo, r.hi, r.step), (0.0, 2812.8, 500.0));
+        let fixed = Axis::linear("x").range(-1.7, 3.8);
+        let r = resolve(&fixed, Some([0.0, 1.0]), true, 5);
+        assert_eq!((r.lo, r.hi), (-1.7, 3.8));
+        // Log: whole decades (a hair wider, for plotters to label both ends).
+        let r = resolve(&Axis::log("v"), Some([3e-3, 450.0]), true, 10);
+        assert!((r.lo / 1e-3 - 1.0).abs() < 1e-6 && (r.hi / 1e3 - 1.0).abs() < 1e-6);
+        assert_eq!(r.ticks, 7);
+    }
+
+    #[test]
+    fn a_figure_holds_each_panel_with_its_plot_area_and_legend() {
+        let panel = |n: usize| Panel {
+            title: format!("panel {n}"),
+            x: Axis::linear("t [s]"),
+            y: Axis::log("v [m/s]"),
+            series: vec![
+                Series::level("limit", LIMIT, 10.0, [0.0, 9.0]),
+                Series::new(
+                    "data",
+                    PALETTE[0],
+                    Style::Marked(Marker::Triangle, 2),
+                    vec![
+                        (0.0, 0.5),
+                        (1.0, f64::NAN),
+                        (2.0, 0.01),
+                        (3.0, 2.0),
+                        (9.0, 0.1),
+                    ],
+                ),
+            ],
+            legend: n == 0,
+        };
+        let svg = figure(&[panel(0), panel(1), panel(2)], 2, (500, 240)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert_eq!(svg.matches("<svg").count(), 1, "one document");
+        for n in 0..3 {
+            assert!(svg.contains(&format!("id=\"plot-area-{n}\"")), "{n}");
+        }
+        assert!(svg.contains("id=\"legend-0\"") && !svg.contains("id=\"legend-1\""));
+        assert!(svg.contains(r#"width="1000" height="480""#));
+    }
 }
