@@ -17,7 +17,7 @@ use crate::Outcome;
 use anyhow::Context;
 use gp12_kin::{fk, ik, jacobian, manipulability, IkRequest};
 use raffaello_mapper::facility::Facility;
-use raffaello_mapper::plan::{self, Plan};
+use raffaello_mapper::plan::{self, GoalShape, Plan, ReadGoal};
 use raffaello_mapper::run::MapRun;
 use raffaello_mapper::validation::ValidationReport;
 use std::fmt::Write as _;
@@ -168,18 +168,96 @@ fn joints_figure(d: &Derived, f: &Facility, r: usize) -> anyhow::Result<String> 
     plot::figure(&panels, 2, PANEL)
 }
 
-/// Joint speeds |q̇| of both robots, one panel per axis (log scale), with the speed limit and
-/// the limit less the mapper's margin δ_θ̇.
-fn speeds_figure(d: &Derived, f: &Facility) -> anyhow::Result<String> {
-    let span = d.span();
+/// The joint rates at every point of one goal as sent: `(t, [q̇ GP12₁, q̇ GP12₂])`; `None`
+/// when its parts do not line up (then `verify` says why).
+fn goal_rates(shape: GoalShape, goals: &[&ReadGoal]) -> Option<Vec<(f64, [[f64; 6]; 2])>> {
+    // (robot's first joint in the message, message) per robot.
+    let parts: Vec<(usize, &ReadGoal)> = match shape {
+        GoalShape::PerRobot => goals.iter().map(|g| (0, *g)).collect(),
+        GoalShape::Combined => goals.iter().flat_map(|g| [(0, *g), (6, *g)]).collect(),
+    };
+    let [(ja, a), (jb, b)] = parts.as_slice() else {
+        return None;
+    };
+    if a.trajectory.points.len() != b.trajectory.points.len() {
+        return None;
+    }
+    let rates = |v: &[f64], at: usize| -> Option<[f64; 6]> {
+        v.get(at..at + 6).map(|s| std::array::from_fn(|j| s[j]))
+    };
+    a.trajectory
+        .points
+        .iter()
+        .zip(&b.trajectory.points)
+        .map(|(pa, pb)| {
+            Some((
+                (a.start_ns + pa.time_from_start.nanos()) as f64 * 1e-9,
+                [rates(&pa.velocities, *ja)?, rates(&pb.velocities, *jb)?],
+            ))
+        })
+        .collect()
+}
+
+/// The joint rates of the whole session the plan sends, goal by goal (each leg's goal with its
+/// ramps, then the transfers), NaN between goals: `(t, [q̇ GP12₁, q̇ GP12₂])`. Empty when the
+/// plan has no goal (then the leg samples are drawn).
+fn session_rates(p: &Plan) -> Vec<(f64, [[f64; 6]; 2])> {
+    let shape = p.record.goals.shape;
+    let per_goal = match shape {
+        GoalShape::PerRobot => 2,
+        GoalShape::Combined => 1,
+    };
+    let mut goals: Vec<Vec<&ReadGoal>> = p
+        .legs
+        .iter()
+        .flat_map(|l| l.goals.chunks(per_goal).map(|c| c.iter().collect()))
+        .collect();
+    goals.extend(p.transfers.chunks(per_goal).map(|c| c.iter().collect()));
+    let mut tracks: Vec<Vec<(f64, [[f64; 6]; 2])>> =
+        goals.iter().filter_map(|g| goal_rates(shape, g)).collect();
+    tracks.sort_by(|a, b| {
+        let t = |v: &Vec<(f64, [[f64; 6]; 2])>| v.first().map_or(0.0, |p| p.0);
+        t(a).total_cmp(&t(b))
+    });
+    let mut out = Vec::new();
+    for t in tracks {
+        out.extend(t);
+        out.push((f64::NAN, [[f64::NAN; 6]; 2]));
+    }
+    out
+}
+
+/// Joint speeds |q̇| of both robots over the whole session the plan sends (legs with their
+/// ramps, and the transfers between legs), one panel per axis (log scale), with the speed
+/// limit and the limit less the mapper's margin δ_θ̇.
+fn speeds_figure(d: &Derived, p: &Plan, f: &Facility) -> anyhow::Result<String> {
+    let session = session_rates(p);
+    // From the goals, or else the leg samples.
+    let (t, qdot): (Vec<f64>, [Vec<[f64; 6]>; 2]) = if session.is_empty() {
+        (d.t.clone(), d.qdot.clone())
+    } else {
+        (
+            session.iter().map(|s| s.0).collect(),
+            [0, 1].map(|r| session.iter().map(|s| s.1[r]).collect()),
+        )
+    };
+    let finite = || t.iter().copied().filter(|t| t.is_finite());
+    let span = [
+        finite().fold(f64::INFINITY, f64::min),
+        finite().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let what = if session.is_empty() {
+        "legs"
+    } else {
+        "goals as sent: legs, ramps, transfers"
+    };
     let margin = f.margins.theta_dot_rad_s;
     let panels: Vec<Panel> = (0..6)
         .map(|k| {
             let limit = f.robots[0].speed_rad_s[k].max(f.robots[1].speed_rad_s[k]);
             // Down to the decade below the slowest 1 % of the samples (at most six decades
             // below the limit); slower samples (a reversal, a robot at rest) sit on the axis.
-            let mut speeds: Vec<f64> = d
-                .qdot
+            let mut speeds: Vec<f64> = qdot
                 .iter()
                 .flat_map(|q| q.iter().map(|q| q[k].abs().to_degrees()))
                 .filter(|v| v.is_finite() && *v > 0.0)
@@ -216,19 +294,26 @@ fn speeds_figure(d: &Derived, f: &Facility) -> anyhow::Result<String> {
                     span,
                 ));
             }
-            for r in 0..2 {
+            for (r, rates) in qdot.iter().enumerate() {
                 series.push(
                     Series::new(
                         &format!("GP12_{} |q̇|", r + 1),
                         plot::PALETTE[r],
                         Style::Line,
-                        over_time(d, &d.qdot[r], |q| q[k].abs().to_degrees().max(floor)),
+                        t.iter()
+                            .zip(rates)
+                            .map(|(&t, q)| (t, q[k].abs().to_degrees().max(floor)))
+                            .collect(),
                     )
                     .width(2),
                 );
             }
             Panel {
-                title: format!("Axis {} ({}): joint speed", k + 1, gp12_kin::JOINT_NAMES[k]),
+                title: format!(
+                    "Axis {} ({}): joint speed ({what})",
+                    k + 1,
+                    gp12_kin::JOINT_NAMES[k]
+                ),
                 x: Axis::linear("plan time [s]"),
                 y: Axis::log("|q̇| [deg/s]").range(floor, limit.to_degrees()),
                 series,
@@ -600,7 +685,7 @@ pub(crate) fn write_plan_report(
         (
             "joint_speeds.svg",
             "Joint speeds |q̇| of both robots with their limits".into(),
-            speeds_figure(&d, f)?,
+            speeds_figure(&d, p, f)?,
         ),
         ("reach.svg", "Reach margins".into(), reach_figure(&d, f)?),
         (
