@@ -946,3 +946,94 @@ fn top_view_is_to_scale() {
     let p = l.plot_areas[0];
     assert!(p[2] - p[0] > 4.9 * sx && p[3] - p[1] > 3.2 * sy, "{p:?}");
 }
+
+/// `(top pixel, panel's plot area)` of the paths stroked in `rgb` inside plot area `n`.
+fn top_of_stroke(file: &Path, n: usize, rgb: (u8, u8, u8)) -> (f64, Box2, Layout) {
+    fn walk(g: &usvg::Group, rgb: (u8, u8, u8), out: &mut Vec<Box2>) {
+        for c in g.children() {
+            match c {
+                usvg::Node::Group(g) => walk(g, rgb, out),
+                usvg::Node::Path(p) => {
+                    if let Some(usvg::Paint::Color(c)) = p.stroke().map(|s| s.paint()) {
+                        if (c.red, c.green, c.blue) == rgb {
+                            out.extend(p.abs_bounding_box().map(box_of));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let l = layout(file);
+    let area = l.plot_areas[n];
+    let text = std::fs::read_to_string(file).unwrap();
+    let tree = usvg::Tree::from_str(&text, svg_options()).unwrap();
+    let mut boxes = Vec::new();
+    walk(tree.root(), rgb, &mut boxes);
+    let top = boxes
+        .iter()
+        .filter(|b| inside(**b, area, 0.5))
+        .map(|b| b[1])
+        .fold(f64::INFINITY, f64::min);
+    (top, area, l)
+}
+
+#[test]
+fn joint_speeds_reach_the_fastest_goal_point_of_the_plan() {
+    // The fastest S-axis rate of GP12_1 among every goal point the plan sends (legs with
+    // their ramps, transfers), read with the library: the top of GP12_1's line in the first
+    // panel, mapped back through the panel's log-axis ticks, is at that speed.
+    let (_, bytes, _) = crate::cli_map::default_run();
+    let p = raffaello_mapper::plan::read(bytes).unwrap();
+    let goals = p
+        .legs
+        .iter()
+        .flat_map(|l| l.goals.iter())
+        .chain(&p.transfers);
+    let want = goals
+        .filter(|g| g.topic.starts_with("/gp12_1/"))
+        .flat_map(|g| g.trajectory.points.iter().map(|q| q.velocities[0].abs()))
+        .fold(0.0, f64::max)
+        .to_degrees();
+    let legs_only = p
+        .legs
+        .iter()
+        .flat_map(|l| l.samples.iter().map(|s| s.qdot[0][0].abs()))
+        .fold(0.0, f64::max)
+        .to_degrees();
+    assert!(
+        want > 5.0 * legs_only,
+        "{want} vs {legs_only} deg/s: the transfers are faster"
+    );
+    let (top, area, l) = top_of_stroke(
+        &default_report().join("joint_speeds.svg"),
+        0,
+        (0x44, 0x77, 0xaa),
+    );
+    let (_, y) = tick_axes(&l);
+    let axis = y
+        .iter()
+        .find(|t| {
+            t.iter()
+                .all(|(py, _)| (area[1] - 6.0..=area[3] + 6.0).contains(py))
+                && t.len() >= 3
+        })
+        .expect("the first panel's y axis (the second's, beside it, is laid out alike)");
+    // Pixels per decade from the tick labels (their spacing); the level from the speed limit
+    // line (dark red, at the facility's limit): labels sit a few pixels off their ticks.
+    let (a, b) = (axis[0], axis[axis.len() - 1]);
+    let px_per_decade = (b.0 - a.0) / (a.1.log10() - b.1.log10());
+    let f = raffaello_mapper::facility::Facility::from_toml_str(&p.facility_toml, "plan").unwrap();
+    let limit = f.robots[0].speed_rad_s[0].to_degrees();
+    let (limit_y, _, _) = top_of_stroke(
+        &default_report().join("joint_speeds.svg"),
+        0,
+        (0xbb, 0x22, 0x22),
+    );
+    let drawn = limit * 10f64.powf((limit_y - top) / px_per_decade);
+    // Within 1.5 px (plotters draws on whole pixels): 0.06 decades here.
+    assert!(
+        (drawn / want).log10().abs() < 1.5 / px_per_decade,
+        "drawn top at {drawn:.3} deg/s, fastest goal point {want:.3} deg/s"
+    );
+}
