@@ -17,7 +17,7 @@ use crate::Outcome;
 use anyhow::Context;
 use gp12_kin::{fk, ik, jacobian, manipulability, IkRequest};
 use raffaello_mapper::facility::Facility;
-use raffaello_mapper::plan::{self, GoalShape, Plan, ReadGoal};
+use raffaello_mapper::plan::{self, GoalShape, JointTrajectoryPoint, Plan, ReadGoal};
 use raffaello_mapper::run::MapRun;
 use raffaello_mapper::validation::ValidationReport;
 use std::fmt::Write as _;
@@ -130,18 +130,34 @@ fn over_time<T>(d: &Derived, rows: &[T], v: impl Fn(&T) -> f64) -> Vec<(f64, f64
     d.t.iter().zip(rows).map(|(&t, x)| (t, v(x))).collect()
 }
 
-/// Joint angles of robot `r`, one panel per axis, with the joint limits and the limits less
-/// the mapper's margin δ_θ.
-fn joints_figure(d: &Derived, f: &Facility, r: usize) -> anyhow::Result<String> {
+/// Joint angles of robot `r` over the whole session the plan sends (legs with their ramps,
+/// and the transfers; the leg samples when the plan has no goal), one panel per axis, with the
+/// joint limits and the limits less the mapper's margin δ_θ.
+fn joints_figure(d: &Derived, p: &Plan, f: &Facility, r: usize) -> anyhow::Result<String> {
     let lim = f.robots[r].limits();
-    let span = d.span();
+    let session = session_track(p, |pt| &pt.positions);
+    let (t, q): (Vec<f64>, Vec<[f64; 6]>) = if session.is_empty() {
+        (d.t.clone(), d.q[r].clone())
+    } else {
+        session.iter().map(|s| (s.0, s.1[r])).unzip()
+    };
+    let finite = || t.iter().copied().filter(|t| t.is_finite());
+    let span = [
+        finite().fold(f64::INFINITY, f64::min),
+        finite().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let what = if session.is_empty() {
+        "legs"
+    } else {
+        "goals as sent: legs, ramps, transfers"
+    };
     let margin = f.margins.theta_deg;
     let panels: Vec<Panel> = (0..6)
         .map(|k| {
             let (lo, hi) = (lim.lower[k].to_degrees(), lim.upper[k].to_degrees());
             Panel {
                 title: format!(
-                    "GP12_{} axis {} ({}): joint angle",
+                    "GP12_{} axis {} ({}): joint angle ({what})",
                     r + 1,
                     k + 1,
                     gp12_kin::JOINT_NAMES[k]
@@ -157,7 +173,10 @@ fn joints_figure(d: &Derived, f: &Facility, r: usize) -> anyhow::Result<String> 
                         "θ",
                         plot::PALETTE[r],
                         Style::Line,
-                        over_time(d, &d.q[r], |q| q[k].to_degrees()),
+                        t.iter()
+                            .zip(&q)
+                            .map(|(&t, q)| (t, q[k].to_degrees()))
+                            .collect(),
                     )
                     .width(2),
                 ],
@@ -168,9 +187,16 @@ fn joints_figure(d: &Derived, f: &Facility, r: usize) -> anyhow::Result<String> 
     plot::figure(&panels, 2, PANEL)
 }
 
-/// The joint rates at every point of one goal as sent: `(t, [q̇ GP12₁, q̇ GP12₂])`; `None`
-/// when its parts do not line up (then `verify` says why).
-fn goal_rates(shape: GoalShape, goals: &[&ReadGoal]) -> Option<Vec<(f64, [[f64; 6]; 2])>> {
+/// Which values of a goal point: positions or velocities.
+type Pick = fn(&JointTrajectoryPoint) -> &[f64];
+
+/// Both robots' values `pick` at every point of one goal as sent: `(t, [GP12₁, GP12₂])`;
+/// `None` when its parts do not line up (then `verify` says why).
+fn goal_track(
+    shape: GoalShape,
+    goals: &[&ReadGoal],
+    pick: Pick,
+) -> Option<Vec<(f64, [[f64; 6]; 2])>> {
     // (robot's first joint in the message, message) per robot.
     let parts: Vec<(usize, &ReadGoal)> = match shape {
         GoalShape::PerRobot => goals.iter().map(|g| (0, *g)).collect(),
@@ -192,16 +218,16 @@ fn goal_rates(shape: GoalShape, goals: &[&ReadGoal]) -> Option<Vec<(f64, [[f64; 
         .map(|(pa, pb)| {
             Some((
                 (a.start_ns + pa.time_from_start.nanos()) as f64 * 1e-9,
-                [rates(&pa.velocities, *ja)?, rates(&pb.velocities, *jb)?],
+                [rates(pick(pa), *ja)?, rates(pick(pb), *jb)?],
             ))
         })
         .collect()
 }
 
-/// The joint rates of the whole session the plan sends, goal by goal (each leg's goal with its
-/// ramps, then the transfers), NaN between goals: `(t, [q̇ GP12₁, q̇ GP12₂])`. Empty when the
-/// plan has no goal (then the leg samples are drawn).
-fn session_rates(p: &Plan) -> Vec<(f64, [[f64; 6]; 2])> {
+/// The values `pick` of the whole session the plan sends, goal by goal (each leg's goal with
+/// its ramps, and the transfers) in time order, NaN between goals: `(t, [GP12₁, GP12₂])`.
+/// Empty when the plan has no goal (then the leg samples are drawn).
+fn session_track(p: &Plan, pick: Pick) -> Vec<(f64, [[f64; 6]; 2])> {
     let shape = p.record.goals.shape;
     let per_goal = match shape {
         GoalShape::PerRobot => 2,
@@ -213,8 +239,10 @@ fn session_rates(p: &Plan) -> Vec<(f64, [[f64; 6]; 2])> {
         .flat_map(|l| l.goals.chunks(per_goal).map(|c| c.iter().collect()))
         .collect();
     goals.extend(p.transfers.chunks(per_goal).map(|c| c.iter().collect()));
-    let mut tracks: Vec<Vec<(f64, [[f64; 6]; 2])>> =
-        goals.iter().filter_map(|g| goal_rates(shape, g)).collect();
+    let mut tracks: Vec<Vec<(f64, [[f64; 6]; 2])>> = goals
+        .iter()
+        .filter_map(|g| goal_track(shape, g, pick))
+        .collect();
     tracks.sort_by(|a, b| {
         let t = |v: &Vec<(f64, [[f64; 6]; 2])>| v.first().map_or(0.0, |p| p.0);
         t(a).total_cmp(&t(b))
@@ -231,7 +259,7 @@ fn session_rates(p: &Plan) -> Vec<(f64, [[f64; 6]; 2])> {
 /// ramps, and the transfers between legs), one panel per axis (log scale), with the speed
 /// limit and the limit less the mapper's margin δ_θ̇.
 fn speeds_figure(d: &Derived, p: &Plan, f: &Facility) -> anyhow::Result<String> {
-    let session = session_rates(p);
+    let session = session_track(p, |pt| &pt.velocities);
     // From the goals, or else the leg samples.
     let (t, qdot): (Vec<f64>, [Vec<[f64; 6]>; 2]) = if session.is_empty() {
         (d.t.clone(), d.qdot.clone())
@@ -675,12 +703,12 @@ pub(crate) fn write_plan_report(
         (
             "joints_gp12_1.svg",
             "GP12_1 joint angles with limits".to_string(),
-            joints_figure(&d, f, 0)?,
+            joints_figure(&d, p, f, 0)?,
         ),
         (
             "joints_gp12_2.svg",
             "GP12_2 joint angles with limits".into(),
-            joints_figure(&d, f, 1)?,
+            joints_figure(&d, p, f, 1)?,
         ),
         (
             "joint_speeds.svg",
