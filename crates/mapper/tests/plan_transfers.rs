@@ -9,6 +9,7 @@
 
 use raffaello_mapper::facility::Facility;
 use raffaello_mapper::plan::{self, Controller, GoalShape, JointTrajectory, Plan, ReadGoal};
+use raffaello_mapper::session::Route;
 use raffaello_mapper::verify;
 
 use crate::default_plan::plan_for;
@@ -118,6 +119,14 @@ fn one_transfer_per_gap_joins_the_ramps_exactly_at_rest_and_the_plan_verifies() 
         }
     }
     assert_eq!(swaps, 2);
+    // Every gap is found by a fixed route, no search: the face swaps go one robot at a time
+    // or with both arms drawn in on each side of their holds.
+    let routes: Vec<_> = p.record.transfers.iter().flat_map(|t| &t.routes).collect();
+    assert!(
+        !routes.iter().any(|r| matches!(r, Route::Searched { .. })),
+        "{routes:?}"
+    );
+    assert!(routes.contains(&&Route::Retracted), "{routes:?}");
     let f = Facility::from_toml_str(&p.facility_toml, "plan").unwrap();
     let report = verify::verify_plan(&p, &f, 250.0).unwrap();
     assert!(report.ok(), "{:?}", report.goal_issues);

@@ -314,6 +314,7 @@ fn route_str(r: &raffaello_mapper::session::Route) -> String {
         Route::Straight => "straight".into(),
         Route::OneAtATime => "one_at_a_time".into(),
         Route::ViaPark => "via_park".into(),
+        Route::Retracted => "retracted".into(),
         Route::Searched { iterations } => format!("searched({iterations})"),
         Route::Stay => "stay".into(),
     }

@@ -21,7 +21,11 @@
 //! 2. one robot at a time (GP12₁ to its B first, then GP12₂, or the other order);
 //! 3. through the park configuration [`PARK`] (both robots at once; or one robot parks while
 //!    the other moves, then joins);
-//! 4. a small RRT-Connect in 12-D from A and B (uniform samples in the joint box spanned by
+//! 4. with both arms drawn in ([`Route::Retracted`]): L and U of both robots to the park
+//!    configuration's, then S and the wrist (both robots at once, one after the other in
+//!    either order, or through the park configuration), then L and U out to B's, the route
+//!    an operator jogs by hand;
+//! 5. a small RRT-Connect in 12-D from A and B (uniform samples in the joint box spanned by
 //!    A, B and the park configuration, widened by 1.5 rad and cut to the limits less the
 //!    margin; steps of [`TransferSettings::step_rad`]; seeded by [`TransferSettings::seed`]),
 //!    then shortened greedily (from each waypoint, the farthest later one it joins by a
@@ -61,7 +65,8 @@
 //!   more than 20 s of motion has more than 200 points, MotoROS2's goal limit; the plan
 //!   writer cuts it into goals at its rest states ([`crate::plan::transfers`]).
 //! - On the embedded run (12 legs, 11 gaps) nine gaps are straight lines of 1.7–4.7 s; the
-//!   two face swaps take 130 and 134 s (120 s of them the hold), found in 0.3 s for all gaps.
+//!   two face swaps take 131.1 and 136.9 s (120 s of them the hold), each side of their holds
+//!   one robot at a time or with the arms drawn in: no gap needs the search.
 
 use gp12_kin::Joints;
 use rayon::prelude::*;
@@ -188,6 +193,9 @@ pub enum Route {
     OneAtATime,
     /// Through the park configuration (of both robots, or of one while the other moves).
     ViaPark,
+    /// Both arms drawn in first (L and U to the park configuration's), then S and the wrist
+    /// moved with the arms in, then out: the route an operator jogs by hand.
+    Retracted,
     /// Found by the RRT-Connect search and shortened.
     Searched {
         /// RRT iterations used.
@@ -627,12 +635,26 @@ impl<'s> Planner<'s> {
             q[Robot::Target] = t[Robot::Target];
             q
         };
-        let candidates: [(Route, Vec<Config>); 5] = [
+        // Both arms' L and U from the park configuration.
+        let retract = |c: &Config| -> Config {
+            let mut q = *c;
+            for r in Robot::BOTH {
+                q[r][1] = p[r][1];
+                q[r][2] = p[r][2];
+            }
+            q
+        };
+        let (ra, rb) = (retract(&a), retract(&b));
+        let candidates: [(Route, Vec<Config>); 9] = [
             (Route::OneAtATime, vec![a, mix(&b, &a), b]),
             (Route::OneAtATime, vec![a, mix(&a, &b), b]),
             (Route::ViaPark, vec![a, p, b]),
             (Route::ViaPark, vec![a, mix(&p, &a), mix(&p, &b), b]),
             (Route::ViaPark, vec![a, mix(&a, &p), mix(&b, &p), b]),
+            (Route::Retracted, vec![a, ra, rb, b]),
+            (Route::Retracted, vec![a, ra, mix(&rb, &ra), rb, b]),
+            (Route::Retracted, vec![a, ra, mix(&ra, &rb), rb, b]),
+            (Route::Retracted, vec![a, ra, p, rb, b]),
         ];
         for (route, mut path) in candidates {
             path.dedup();
