@@ -322,9 +322,8 @@ fn nothing_hostable_is_one_plain_message_exit_1_and_no_plan() {
     let csv = short_mission(dir.path(), SHORT);
     let csv = csv.to_str().unwrap();
     for cmd in ["map", "envelope"] {
-        let r = run_in(
-            dir.path(),
-            &[
+        let run = |extra: &[&str]| {
+            let mut args = vec![
                 cmd,
                 "--threads",
                 "2",
@@ -333,9 +332,11 @@ fn nothing_hostable_is_one_plain_message_exit_1_and_no_plan() {
                 "--length-scale",
                 "1/100000",
                 "--quiet",
-            ],
-            "",
-        );
+            ];
+            args.extend_from_slice(extra);
+            run_in(dir.path(), &args, "")
+        };
+        let r = run(&[]);
         assert_eq!(r.code, 1, "{cmd}: {}\n{}", r.stdout, r.stderr);
         let lines: Vec<&str> = r.stderr.lines().collect();
         assert_eq!(lines.len(), 1, "{cmd}: one message: {}", r.stderr);
@@ -354,22 +355,7 @@ fn nothing_hostable_is_one_plain_message_exit_1_and_no_plan() {
         );
         assert!(!dir.path().join("raffaello-plan.mcap").exists(), "{cmd}");
         // With the lamp searched, the message does not send the user back to --lamp auto.
-        let r = run_in(
-            dir.path(),
-            &[
-                cmd,
-                "--threads",
-                "2",
-                "--csv",
-                csv,
-                "--length-scale",
-                "1/100000",
-                "--lamp",
-                "auto",
-                "--quiet",
-            ],
-            "",
-        );
+        let r = run(&["--lamp", "auto"]);
         assert_eq!(r.code, 1, "{cmd} --lamp auto: {}\n{}", r.stdout, r.stderr);
         let m = r.stderr.trim();
         assert!(m.contains("nothing hostable"), "{m}");

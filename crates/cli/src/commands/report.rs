@@ -130,6 +130,22 @@ fn over_time<T>(d: &Derived, rows: &[T], v: impl Fn(&T) -> f64) -> Vec<(f64, f64
     d.t.iter().zip(rows).map(|(&t, x)| (t, v(x))).collect()
 }
 
+/// The time span of a figure's samples (finite times only) and what they are: the goals as
+/// sent when `from_goals`, else the leg samples.
+fn time_span(t: &[f64], from_goals: bool) -> ([f64; 2], &'static str) {
+    let finite = || t.iter().copied().filter(|t| t.is_finite());
+    let span = [
+        finite().fold(f64::INFINITY, f64::min),
+        finite().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let what = if from_goals {
+        "goals as sent: legs, ramps, transfers"
+    } else {
+        "legs"
+    };
+    (span, what)
+}
+
 /// Joint angles of robot `r` over the whole session the plan sends (legs with their ramps,
 /// and the transfers; the leg samples when the plan has no goal), one panel per axis, with the
 /// joint limits and the limits less the mapper's margin δ_θ.
@@ -141,16 +157,7 @@ fn joints_figure(d: &Derived, p: &Plan, f: &Facility, r: usize) -> anyhow::Resul
     } else {
         session.iter().map(|s| (s.0, s.1[r])).unzip()
     };
-    let finite = || t.iter().copied().filter(|t| t.is_finite());
-    let span = [
-        finite().fold(f64::INFINITY, f64::min),
-        finite().fold(f64::NEG_INFINITY, f64::max),
-    ];
-    let what = if session.is_empty() {
-        "legs"
-    } else {
-        "goals as sent: legs, ramps, transfers"
-    };
+    let (span, what) = time_span(&t, !session.is_empty());
     let margin = f.margins.theta_deg;
     let panels: Vec<Panel> = (0..6)
         .map(|k| {
@@ -269,16 +276,7 @@ fn speeds_figure(d: &Derived, p: &Plan, f: &Facility) -> anyhow::Result<String> 
             [0, 1].map(|r| session.iter().map(|s| s.1[r]).collect()),
         )
     };
-    let finite = || t.iter().copied().filter(|t| t.is_finite());
-    let span = [
-        finite().fold(f64::INFINITY, f64::min),
-        finite().fold(f64::NEG_INFINITY, f64::max),
-    ];
-    let what = if session.is_empty() {
-        "legs"
-    } else {
-        "goals as sent: legs, ramps, transfers"
-    };
+    let (span, what) = time_span(&t, !session.is_empty());
     let margin = f.margins.theta_dot_rad_s;
     let panels: Vec<Panel> = (0..6)
         .map(|k| {
